@@ -1,0 +1,32 @@
+"""pingpong-irl: what table-tennis players try to achieve, inferred from their strokes.
+
+The public API is re-exported here; see the README for a tour.
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("pingpong-irl")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0.0.0"
+
+from .errors import (FeatureError, FitError, LoaderError, OutputError, PingPongIRLError,
+                     ScenarioError, StrokeTableError)
+from .features import (CELL_FEATURES, FEATURE_NAMES, FEATURES, FeatureInfo, StrokeFeatures,
+                       compute_features, feature_table)
+from .irl.windows import window_means, window_members, window_table
+from .strokes import (OPTIONAL_COLUMNS, OUTCOMES, REQUIRED_COLUMNS, read_metadata, read_strokes,
+                      validate_strokes, write_strokes)
+from .table import half_turn, to_hitter_frame
+
+__all__ = [
+    "__version__",
+    "PingPongIRLError", "StrokeTableError", "FeatureError", "ScenarioError", "LoaderError",
+    "FitError", "OutputError",
+    "REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "OUTCOMES",
+    "validate_strokes", "read_strokes", "write_strokes", "read_metadata",
+    "FEATURES", "FEATURE_NAMES", "CELL_FEATURES", "FeatureInfo", "StrokeFeatures",
+    "compute_features", "feature_table",
+    "window_members", "window_means", "window_table",
+    "half_turn", "to_hitter_frame",
+]

@@ -1,0 +1,1 @@
+"""Studies built on the estimators: horizon comparison, skill classification, reports, the demo."""

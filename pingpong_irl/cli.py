@@ -1,0 +1,168 @@
+"""The ``pingpong-irl`` command: parses arguments, calls the library, formats results.
+
+Exit codes: 0 success, 1 bad data or a failed fit (one sentence on stderr, no traceback
+unless ``--debug``), 2 usage error. Outputs are written atomically, never over an input,
+and an existing output is only replaced with ``--force``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from . import __version__
+from .errors import PingPongIRLError
+
+EXIT_OK, EXIT_DATA, EXIT_USAGE = 0, 1, 2
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line with ``argv`` (default: ``sys.argv[1:]``) and give the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not hasattr(args, "run"):
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    try:
+        return int(args.run(args) or EXIT_OK)
+    except PingPongIRLError as exc:
+        if args.debug:
+            raise
+        print(f"pingpong-irl: error: {exc}", file=sys.stderr)
+        return EXIT_DATA
+    except OSError as exc:
+        if args.debug:
+            raise
+        name = f"{exc.filename}: " if exc.filename else ""
+        print(f"pingpong-irl: error: {name}{exc.strerror or exc}.", file=sys.stderr)
+        return EXIT_DATA
+    except KeyboardInterrupt:
+        print("pingpong-irl: interrupted; no output was written.", file=sys.stderr)
+        return 130
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Give the argument parser with every subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="pingpong-irl",
+        description="Table-tennis strategy analysis with model-free inverse reinforcement learning.",
+    )
+    parser.add_argument("--version", action="version", version=f"pingpong-irl {__version__}")
+    parser.set_defaults(debug=False)
+    commands = parser.add_subparsers(title="commands", metavar="COMMAND")
+    for add in _COMMANDS:
+        add(commands)
+    return parser
+
+
+# --- shared options ------------------------------------------------------------------
+
+def _common(sub: argparse.ArgumentParser, *, output: bool = True) -> None:
+    """Add the options every subcommand shares."""
+    if output:
+        sub.add_argument("--force", action="store_true", help="replace outputs that exist")
+    sub.add_argument("--quiet", action="store_true", help="no progress bars or summary")
+    sub.add_argument("--debug", action="store_true", help="show a traceback on errors")
+
+
+def _positive_float(text: str) -> float:
+    """Parse a positive finite number (argparse turns the ValueError into exit 2)."""
+    value = float(text)
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def _non_negative_float(text: str) -> float:
+    """Parse a non-negative finite number."""
+    value = float(text)
+    if not (value >= 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a non-negative number, got {text!r}")
+    return value
+
+
+def _say(args: argparse.Namespace, text: str) -> None:
+    """Print a summary line to stdout unless ``--quiet``."""
+    if not args.quiet:
+        print(text)
+
+
+def _json_output(args: argparse.Namespace, payload: dict, inputs: Sequence[str | Path] = ()) -> None:
+    """Write ``payload`` to ``--json PATH`` when given."""
+    if getattr(args, "json", None):
+        from .fileio import write_json
+
+        write_json(payload, args.json, force=args.force, inputs=inputs)
+
+
+# --- features ------------------------------------------------------------------------
+
+def _add_features(commands) -> None:
+    sub = commands.add_parser(
+        "features", help="compute the documented reward features of a stroke table",
+        description="Write one row per stroke: its identifying columns and one column per "
+                    "available feature. Features the table cannot supply are reported, not filled.")
+    sub.add_argument("strokes", metavar="STROKES", help="stroke table (.parquet or .csv)")
+    sub.add_argument("--out", required=True, metavar="FEATURES.parquet", help="output Parquet file")
+    sub.add_argument("--json", metavar="PATH", help="write the availability report as JSON")
+    sub.add_argument("--smash-threshold", type=_positive_float, default=None, metavar="M/S",
+                     help="ball speed from which a stroke is a smash (default 15)")
+    sub.add_argument("--elbow-offset", type=_non_negative_float, default=None, metavar="M",
+                     help="elbow offset toward the forehand when not measured (default 0.2)")
+    _common(sub)
+    sub.set_defaults(run=_run_features)
+
+
+def _run_features(args: argparse.Namespace) -> int:
+    from .features import DEFAULT_ELBOW_OFFSET, DEFAULT_SMASH_THRESHOLD, compute_features
+    from .fileio import atomic_output, check_output_path
+    from .strokes import read_strokes, write_parquet
+
+    inputs = [args.strokes]
+    check_output_path(args.out, force=args.force, inputs=inputs)
+    if args.json:
+        check_output_path(args.json, force=args.force, inputs=inputs)
+    strokes = read_strokes(args.strokes)
+    features = compute_features(
+        strokes, validate=False,
+        smash_threshold=DEFAULT_SMASH_THRESHOLD if args.smash_threshold is None else args.smash_threshold,
+        elbow_offset=DEFAULT_ELBOW_OFFSET if args.elbow_offset is None else args.elbow_offset)
+    report = features.report()
+    with atomic_output(args.out, force=args.force, inputs=inputs) as tmp:
+        write_parquet(features.with_ids(strokes), tmp, metadata={"features": report})
+    _json_output(args, {"strokes": len(strokes), **report}, inputs)
+    _say(args, f"{len(strokes)} strokes, {len(features.available)} features -> {args.out}")
+    for name, reason in features.unavailable.items():
+        _say(args, f"  unavailable: {name} ({reason})")
+    for note in features.notes:
+        _say(args, f"  note: {note}")
+    return EXIT_OK
+
+
+# --- demo ----------------------------------------------------------------------------
+
+def _add_demo(commands) -> None:
+    sub = commands.add_parser(
+        "demo", help="run the main job on the built-in scenario and print a summary",
+        description="The main job on the built-in scenario; writes its outputs to --out.")
+    sub.add_argument("--out", default="demo-output", metavar="DIR", help="output directory (default demo-output)")
+    sub.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    _common(sub)
+    sub.set_defaults(run=_run_demo)
+
+
+def _run_demo(args: argparse.Namespace) -> int:
+    from .analysis.demo import run_demo
+
+    summary = run_demo(args.out, seed=args.seed, force=args.force, progress=not args.quiet)
+    _say(args, summary)
+    return EXIT_OK
+
+
+_COMMANDS: list[Callable] = [_add_features, _add_demo]
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,34 @@
+"""The exception types of each layer; the command line maps them to exit code 1.
+
+Every message is one sentence that names the input, the field and what was expected.
+"""
+
+from __future__ import annotations
+
+
+class PingPongIRLError(Exception):
+    """Base class of every error this package raises on purpose."""
+
+
+class StrokeTableError(PingPongIRLError, ValueError):
+    """A stroke table (in memory or on disk) does not meet the schema."""
+
+
+class FeatureError(PingPongIRLError, ValueError):
+    """A feature was asked for that does not exist or cannot be computed."""
+
+
+class ScenarioError(PingPongIRLError, ValueError):
+    """A simulator scenario or player profile is invalid."""
+
+
+class LoaderError(PingPongIRLError, ValueError):
+    """A recorded-data file cannot be read as the format it was given as."""
+
+
+class FitError(PingPongIRLError, RuntimeError):
+    """An estimator cannot be fitted on the data it was given."""
+
+
+class OutputError(PingPongIRLError, OSError):
+    """An output path cannot be written (exists without --force, or is an input)."""
