@@ -12,6 +12,7 @@ bounce the source did not measure gets NaN there (cells from ``bounce_cell`` if 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -141,60 +142,98 @@ def compute_features(strokes: pd.DataFrame, *, smash_threshold: float = DEFAULT_
     n = len(strokes)
     col = _ColumnReader(strokes)
     notes: list[str] = []
+    forehand = _forehand_direction(strokes, default_handedness, notes)
+    given_cell = (strokes["bounce_cell"].cat.codes.to_numpy() if "bounce_cell" in strokes.columns
+                  else np.full(n, -1))
+    columns = {name: col(name) for name in _SHOT_COLUMNS}
+    outcome = strokes["outcome"].cat.codes.to_numpy()
+    values = shot_features(columns, outcome, forehand, given_cell=given_cell,
+                           smash_threshold=smash_threshold, elbow_offset=elbow_offset)
 
-    sign = hitter_side_sign(col("hit_x"), col("vx"))
-    bx, by = sign * col("bounce_x"), sign * col("bounce_y")
-    vx, vy, vz = sign * col("vx"), sign * col("vy"), col("vz")
-    outcome = strokes["outcome"].cat.codes.to_numpy()  # in, winner, net, out
+    landed = outcome < 2
+    if "elbow_distance" in values:
+        no_line = landed & ~np.isfinite(columns["receiver_x"])
+        if no_line.any():
+            notes.append(f"elbow_distance: receiver_x missing for {int(no_line.sum())} of {n} strokes: "
+                         f"hitting line taken at the end line (x = {HALF_LENGTH} m)")
+        estimated = landed & ~np.isfinite(columns["receiver_elbow_y"])
+        if estimated.any():
+            notes.append(f"elbow_distance: elbow not measured for {int(estimated.sum())} of {n} strokes: "
+                         f"receiver_y offset {elbow_offset} m toward the forehand side")
+    bx = columns["bounce_x"]
+    use_given = landed & ~np.isfinite(bx) & (given_cell >= 0)
+    unavailable, missing = _availability(strokes, col, values, landed, use_given)
+    frame = pd.DataFrame({k: v for k, v in values.items() if k not in unavailable}, index=strokes.index)
+    settings = {"smash_threshold": float(smash_threshold), "elbow_offset": float(elbow_offset),
+                "default_handedness": default_handedness}
+    return StrokeFeatures(frame, unavailable, missing, tuple(notes), settings)
+
+
+OUTCOME_CODES = {"in": 0, "winner": 1, "net": 2, "out": 3}
+"""Integer codes of the outcomes, as :func:`shot_features` takes them."""
+
+_SHOT_COLUMNS = ("hit_x", "hit_y", "vx", "vy", "vz", "bounce_x", "bounce_y", "receiver_x", "receiver_y",
+                 "receiver_vy", "receiver_elbow_y")
+
+
+def shot_features(columns: Mapping[str, np.ndarray], outcome: np.ndarray, forehand: np.ndarray | float = 1.0,
+                  *, given_cell: np.ndarray | None = None, smash_threshold: float = DEFAULT_SMASH_THRESHOLD,
+                  elbow_offset: float = DEFAULT_ELBOW_OFFSET) -> dict[str, np.ndarray]:
+    """Give every documented feature as arrays, from stroke columns in the project frame.
+
+    The array-level core of :func:`compute_features`, for callers that score many
+    hypothetical shots (the simulator's planner, sampled alternatives): no pandas, no
+    validation, any array shape. ``columns`` maps stroke-table column names to arrays
+    (absent ones count as NaN); ``outcome`` holds :data:`OUTCOME_CODES`; ``forehand`` is
+    +1 for a right-handed receiver and −1 for a left-handed one; ``given_cell`` holds
+    indices into the nine cells (−1: none) used where the bounce was not measured.
+    """
+    outcome = np.asarray(outcome)
+    shape = np.broadcast_shapes(*(np.shape(v) for v in columns.values()), outcome.shape)
+
+    def get(name: str) -> np.ndarray:
+        value = columns.get(name)
+        return np.full(shape, np.nan) if value is None else np.broadcast_to(np.asarray(value, dtype=float), shape)
+
+    forehand = np.broadcast_to(np.asarray(forehand, dtype=float), shape)
+    sign = hitter_side_sign(get("hit_x"), get("vx"))
+    bx, by = sign * get("bounce_x"), sign * get("bounce_y")
+    vx, vy, vz = sign * get("vx"), sign * get("vy"), get("vz")
     failed = outcome >= 2
-    measured = np.isfinite(bx) & np.isfinite(by) & (bx > 0.0)
-    placed = measured & ~failed  # placement features computed; NaN where neither placed nor failed
+    placed = np.isfinite(bx) & np.isfinite(by) & (bx > 0.0) & ~failed
     bx_in = np.clip(bx, 0.0, HALF_LENGTH)
     by_in = np.clip(by, -HALF_WIDTH, HALF_WIDTH)
-
-    forehand = _forehand_direction(strokes, default_handedness, notes)  # +1: forehand at +y
     values: dict[str, np.ndarray] = {}
 
     # Table cells: from the bounce where measured, else from the source's placement cell.
     depth, side = cell_indices(bx_in, forehand * by_in)
     cell_code = np.where(placed, depth * 3 + side, np.where(failed, -1, -2))
-    if "bounce_cell" in strokes.columns:
-        given = strokes["bounce_cell"].cat.codes.to_numpy()
-        use_given = (cell_code == -2) & (given >= 0)
-        cell_code = np.where(use_given, given, cell_code)
-    else:
-        use_given = np.zeros(n, dtype=bool)
-    onehot = (cell_code[:, None] == np.arange(9)[None, :]).astype(float)
-    onehot[cell_code == -2] = np.nan
+    if given_cell is not None:
+        cell_code = np.where((cell_code == -2) & (given_cell >= 0), given_cell, cell_code)
+    unknown = cell_code == -2
     for k, name in enumerate(CELL_FEATURES):
-        values[name] = onehot[:, k]
+        values[name] = np.where(unknown, np.nan, (cell_code == k).astype(float))
 
     def placement(value: np.ndarray) -> np.ndarray:
         return np.where(placed, value, np.where(failed, 0.0, np.nan))
 
     values["edge_side"] = placement(HALF_WIDTH - np.abs(by_in))
     values["edge_end"] = placement(HALF_LENGTH - bx_in)
-    ry = sign * col("receiver_y")
+    ry = sign * get("receiver_y")
     offset = by_in - ry
     values["opp_distance"] = placement(np.abs(offset))
-    values["opp_motion"] = placement(sign * col("receiver_vy") * np.sign(offset))
-
+    values["opp_motion"] = placement(sign * get("receiver_vy") * np.sign(offset))
     speed = np.sqrt(vx * vx + vy * vy + vz * vz)
     values["ball_speed"] = speed
     values["angle_lateral"] = -forehand * np.arctan2(vy, vx)
     values["angle_elevation"] = np.arctan2(vz, np.hypot(vx, vy))
-    values["elbow_distance"] = placement(
-        _elbow_distance(strokes, col, sign, bx_in, by_in, ry, forehand, elbow_offset, notes))
+    values["elbow_distance"] = placement(_elbow_distance(
+        sign * get("hit_x"), sign * get("hit_y"), bx_in, by_in, sign * get("receiver_x"), ry,
+        sign * get("receiver_elbow_y"), forehand, elbow_offset))
     values["smash"] = np.where(np.isnan(speed), np.nan, (speed >= smash_threshold).astype(float))
-
     values["won"] = (outcome == 1).astype(float)
     values["lost"] = failed.astype(float)
-
-    unavailable, missing = _availability(strokes, col, values, ~failed, use_given)
-    frame = pd.DataFrame({k: v for k, v in values.items() if k not in unavailable}, index=strokes.index)
-    settings = {"smash_threshold": float(smash_threshold), "elbow_offset": float(elbow_offset),
-                "default_handedness": default_handedness}
-    return StrokeFeatures(frame, unavailable, missing, tuple(notes), settings)
+    return values
 
 
 def feature_table(features: list[str] | tuple[str, ...] | None = None) -> pd.DataFrame:
@@ -254,33 +293,21 @@ def _forehand_direction(strokes: pd.DataFrame, default: str, notes: list[str]) -
     return np.where(codes == 1, -1.0, 1.0)
 
 
-def _elbow_distance(strokes: pd.DataFrame, col: _ColumnReader, sign: np.ndarray, bx: np.ndarray,
-                    by: np.ndarray, ry: np.ndarray, forehand: np.ndarray, elbow_offset: float,
-                    notes: list[str]) -> np.ndarray:
+def _elbow_distance(hx: np.ndarray, hy: np.ndarray, bx: np.ndarray, by: np.ndarray, line_x: np.ndarray,
+                    ry: np.ndarray, elbow: np.ndarray, forehand: np.ndarray, elbow_offset: float) -> np.ndarray:
     """Give the lateral distance, at the receiver's hitting line, of the ball from its elbow.
 
-    The ball's path in the table plane is the straight line from the hit through the
-    bounce (no lateral force acts on it but drag); the hitting line is x = receiver_x, or
-    the end line where the receiver's x is missing.
+    All inputs are in the hitter's frame. The ball's path in the table plane is the
+    straight line from the hit through the bounce (no lateral force acts on it but drag);
+    the hitting line is x = receiver_x, or the end line where that is missing; a missing
+    elbow is ``elbow_offset`` from the receiver's body toward its forehand.
     """
-    n = len(strokes)
-    hx, hy = sign * col("hit_x"), sign * col("hit_y")
-    line_x = sign * col("receiver_x")
-    no_line = ~np.isfinite(line_x)
-    if no_line.any():
-        notes.append(f"elbow_distance: receiver_x missing for {int(no_line.sum())} of {n} strokes: "
-                     f"hitting line taken at the end line (x = {HALF_LENGTH} m)")
-        line_x = np.where(no_line, HALF_LENGTH, line_x)
+    line_x = np.where(np.isfinite(line_x), line_x, HALF_LENGTH)
     run = bx - hx
     with np.errstate(invalid="ignore", divide="ignore"):
         slope = np.where(np.abs(run) > 1e-6, (by - hy) / run, 0.0)
     ball_y = by + slope * (line_x - bx)
-    elbow = sign * col("receiver_elbow_y")
-    estimated = ~np.isfinite(elbow)
-    if estimated.any():
-        notes.append(f"elbow_distance: elbow not measured for {int(estimated.sum())} of {n} strokes: "
-                     f"receiver_y offset {elbow_offset} m toward the forehand side")
-        elbow = np.where(estimated, ry + forehand * elbow_offset, elbow)
+    elbow = np.where(np.isfinite(elbow), elbow, ry + forehand * elbow_offset)
     return np.abs(ball_y - elbow)
 
 

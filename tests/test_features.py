@@ -72,7 +72,7 @@ def test_measured_elbow_is_used_when_present(hand_strokes):
     # A: the ball reaches the hitting line at y = −0.885185; the measured elbow is at 0.1.
     assert features.values["elbow_distance"].iloc[0] == pytest.approx(0.985185185)
     assert features.values["elbow_distance"].iloc[1] == pytest.approx(1.018518519)
-    assert any("elbow not measured for 3 of 4" in note for note in features.notes)
+    assert any("elbow not measured for 1 of 4" in note for note in features.notes)
 
 
 def test_elbow_offset_is_configurable(hand_strokes):
