@@ -14,10 +14,13 @@ flight (its decay over a 1 s flight is a few per cent and is neglected).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
+from scipy.interpolate import RegularGridInterpolator
 
-from .table import BALL_MASS, BALL_RADIUS, GRAVITY
+from .table import BALL_MASS, BALL_RADIUS, GRAVITY, NET_HEIGHT
 
 AIR_DENSITY = 1.204
 """Density of air at 20 °C and 1 atm [kg/m³]."""
@@ -89,3 +92,210 @@ def integrate(position: np.ndarray, velocity: np.ndarray, spin: np.ndarray, dura
         v = v + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
         positions[k + 1], velocities[k + 1] = p, v
     return np.arange(steps + 1) * dt, positions, velocities
+
+
+# --- launching a ball at a bounce target -----------------------------------------------
+
+@dataclass(frozen=True)
+class Launch:
+    """How to hit a ball so that it lands at a target: one entry per requested shot.
+
+    ``feasible`` is False (and the numbers NaN) where no flat trajectory reaches the
+    target at that speed and spin (too slow to get there, or too fast to come down).
+    """
+
+    velocity: np.ndarray
+    """Launch velocity (..., 3) [m/s]."""
+    spin: np.ndarray
+    """Spin vector (..., 3) [rad/s]."""
+    elevation: np.ndarray
+    """Elevation of the launch above the horizontal [rad]."""
+    flight_time: np.ndarray
+    """Time from the hit to the bounce [s]."""
+    landing_velocity: np.ndarray
+    """Velocity (..., 3) just before the bounce [m/s]."""
+    net_clearance: np.ndarray
+    """Height [m] of the ball's bottom above the net's top where it crosses x = 0 (< 0: into the net)."""
+    feasible: np.ndarray
+    """A trajectory reaches the target (it may still hit the net: see ``net_clearance``)."""
+
+
+@dataclass(frozen=True)
+class LaunchTable:
+    """Elevation, flight time and landing velocity of flat shots on a grid (speed, distance, drop, topspin).
+
+    Built once per process by integrating the flight model in the vertical plane of
+    travel; ``drop`` is the height of the hit above the height of the ball's centre at
+    the bounce (z_hit − r).
+    """
+
+    speeds: np.ndarray
+    distances: np.ndarray
+    drops: np.ndarray
+    topspins: np.ndarray
+    elevation: np.ndarray
+    flight_time: np.ndarray
+    landing_along: np.ndarray
+    landing_vertical: np.ndarray
+
+
+def launch(hit: np.ndarray, bounce_xy: np.ndarray, speed: np.ndarray, topspin: np.ndarray | float = 0.0) -> Launch:
+    """Give the launch that sends balls from ``hit`` (..., 3) to bounce at ``bounce_xy`` (..., 2).
+
+    The flat solution (the lower of the two elevations that reach the target) at the
+    given ``speed`` [m/s] and ``topspin`` [rad/s, backspin < 0]; vectorised over any shape.
+    """
+    hit = np.asarray(hit, dtype=float)
+    target = np.asarray(bounce_xy, dtype=float)
+    delta = target - hit[..., :2]
+    distance = np.hypot(delta[..., 0], delta[..., 1])
+    shape = np.broadcast_shapes(distance.shape, np.shape(speed), np.shape(topspin))
+    distance = np.broadcast_to(distance, shape)
+    drop = np.broadcast_to(hit[..., 2] - BALL_RADIUS, shape)
+    speed = np.broadcast_to(np.asarray(speed, dtype=float), shape)
+    topspin = np.broadcast_to(np.asarray(topspin, dtype=float), shape)
+    table = launch_table()
+    points = np.stack([speed, distance, drop, topspin], axis=-1).reshape(-1, 4)
+    elevation, flight_time, along, vertical = (
+        _interpolator(name)(points).reshape(shape) for name in ("elevation", "flight_time", "landing_along",
+                                                                 "landing_vertical"))
+    del table
+    direction = np.broadcast_to(delta / np.where(distance > 0, distance, 1.0)[..., None], (*shape, 2))
+    cos, sin = np.cos(elevation), np.sin(elevation)
+    velocity = np.stack([speed * cos * direction[..., 0], speed * cos * direction[..., 1], speed * sin], axis=-1)
+    landing = np.stack([along * direction[..., 0], along * direction[..., 1], vertical], axis=-1)
+    spin = topspin_vector(direction, topspin)
+    clearance = _net_clearance(hit, target, distance, elevation, along, vertical)
+    return Launch(velocity, spin, elevation, flight_time, landing, clearance, np.isfinite(elevation))
+
+
+def launch_velocity(hit: np.ndarray, bounce_xy: np.ndarray, speed: np.ndarray,
+                    topspin: np.ndarray | float = 0.0) -> np.ndarray:
+    """Give the launch velocity (..., 3) that lands balls at ``bounce_xy``; NaN where infeasible."""
+    return launch(hit, bounce_xy, speed, topspin).velocity
+
+
+def _net_clearance(hit: np.ndarray, target: np.ndarray, distance: np.ndarray, elevation: np.ndarray,
+                   along: np.ndarray, vertical: np.ndarray) -> np.ndarray:
+    """Give the ball's clearance over the net from a cubic Hermite path between hit and bounce.
+
+    The path's height over the horizontal distance s has the launch slope at the hit and
+    the landing slope at the bounce; it crosses the net where x = 0. Shots that do not
+    cross the net (both ends on one side) get +inf.
+    """
+    x0 = np.broadcast_to(hit[..., 0], distance.shape)
+    x1 = np.broadcast_to(target[..., 0], distance.shape)
+    z0 = np.broadcast_to(hit[..., 2], distance.shape)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.where((x0 < 0) != (x1 < 0), -x0 / (x1 - x0), np.nan)
+        slope0 = np.tan(elevation) * distance
+        slope1 = vertical / along * distance
+    h00, h10 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u
+    h01, h11 = -2 * u**3 + 3 * u**2, u**3 - u**2
+    height = h00 * z0 + h10 * slope0 + h01 * BALL_RADIUS + h11 * slope1
+    return np.where(np.isnan(u), np.inf, height - BALL_RADIUS - NET_HEIGHT)
+
+
+@lru_cache(maxsize=1)
+def launch_table() -> LaunchTable:
+    """Give the launch table (built on first use, about a second; cached for the process)."""
+    speeds = np.arange(1.0, 41.0, 1.0)
+    elevations = np.linspace(-1.45, 1.3, 111)
+    topspins = np.arange(-200.0, 301.0, 50.0)
+    drops = np.round(np.arange(-0.3, 1.51, 0.1), 10)
+    distances = np.round(np.arange(0.1, 5.81, 0.1), 10)
+    levels = -drops  # heights (relative to the hit) at which the ball's centre meets the table plane
+    crossings = _descending_crossings(speeds, elevations, topspins, levels)
+    shape = (len(speeds), len(distances), len(drops), len(topspins))
+    tables = {name: np.full(shape, np.nan) for name in ("elevation", "flight_time", "along", "vertical")}
+    for i, j, k in np.ndindex(len(speeds), len(topspins), len(drops)):  # 9k tiny inversions, once
+        reach = crossings["s"][i, :, k, j]
+        ok = np.isfinite(reach)
+        if ok.sum() < 2:
+            continue
+        first = int(np.argmax(ok))
+        last = first + int(np.argmin(ok[first:])) if not ok[first:].all() else len(ok)
+        branch = reach[first:last]
+        top = first + int(np.nanargmax(branch)) + 1  # the rising part: distance grows with elevation
+        rising = slice(first, top)
+        s_rise = reach[rising]
+        keep = np.concatenate([[True], np.diff(s_rise) > 0])
+        if keep.sum() < 2:
+            continue
+        s_rise = s_rise[keep]
+        inside = (distances >= s_rise[0]) & (distances <= s_rise[-1])
+        for name, source in (("elevation", np.broadcast_to(elevations[:, None], crossings["t"].shape[1:3])[:, k]),
+                             ("flight_time", crossings["t"][i, :, k, j]),
+                             ("along", crossings["vs"][i, :, k, j]),
+                             ("vertical", crossings["vz"][i, :, k, j])):
+            values = np.asarray(source)[rising][keep]
+            tables[name][i, inside, k, j] = np.interp(distances[inside], s_rise, values)
+    return LaunchTable(speeds, distances, drops, topspins, tables["elevation"], tables["flight_time"],
+                       tables["along"], tables["vertical"])
+
+
+@lru_cache(maxsize=8)
+def _interpolator(name: str) -> RegularGridInterpolator:
+    """Give a linear interpolator of one launch-table quantity (NaN outside the table)."""
+    table = launch_table()
+    values = {"elevation": table.elevation, "flight_time": table.flight_time,
+              "landing_along": table.landing_along, "landing_vertical": table.landing_vertical}[name]
+    return RegularGridInterpolator((table.speeds, table.distances, table.drops, table.topspins), values,
+                                   bounds_error=False, fill_value=np.nan)
+
+
+def _descending_crossings(speeds: np.ndarray, elevations: np.ndarray, topspins: np.ndarray,
+                          levels: np.ndarray, dt: float = 0.002, duration: float = 2.0) -> dict[str, np.ndarray]:
+    """Integrate every (speed, elevation, topspin) flight in its vertical plane and record, for
+    each level (descending, evenly spaced), where it crosses: distance s, time t, velocity (vs, vz).
+
+    Arrays have shape (speeds, elevations, levels, topspins); NaN where a level is never crossed.
+    """
+    V, E, W = np.meshgrid(speeds, elevations, topspins, indexing="ij")
+    vs, vz, spin = (V * np.cos(E)).ravel(), (V * np.sin(E)).ravel(), W.ravel()
+    n, m = vs.size, levels.size
+    s = np.zeros(n)
+    z = np.zeros(n)
+    step = levels[0] - levels[1]  # levels run from highest to lowest
+    top = levels[0]
+    out = {key: np.full((n, m), np.nan) for key in ("s", "t", "vs", "vz")}
+    rows = np.arange(n)
+
+    def accel(a_vs: np.ndarray, a_vz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        speed = np.sqrt(a_vs * a_vs + a_vz * a_vz)
+        return (-DRAG_FACTOR * speed * a_vs + MAGNUS_FACTOR * spin * a_vz,
+                -GRAVITY - DRAG_FACTOR * speed * a_vz - MAGNUS_FACTOR * spin * a_vs)
+
+    def band(height: np.ndarray) -> np.ndarray:  # index of the lowest level at or above each height
+        return np.floor((top - height) / step).astype(np.int64)
+
+    previous_band = band(z)
+    for k in range(int(round(duration / dt))):  # a loop over time steps; all flights advance at once
+        a1 = accel(vs, vz)
+        a2 = accel(vs + 0.5 * dt * a1[0], vz + 0.5 * dt * a1[1])
+        a3 = accel(vs + 0.5 * dt * a2[0], vz + 0.5 * dt * a2[1])
+        a4 = accel(vs + dt * a3[0], vz + dt * a3[1])
+        s_new = s + dt * vs + dt * dt / 6.0 * (a1[0] + a2[0] + a3[0])
+        z_new = z + dt * vz + dt * dt / 6.0 * (a1[1] + a2[1] + a3[1])
+        vs_new = vs + dt / 6.0 * (a1[0] + 2 * a2[0] + 2 * a3[0] + a4[0])
+        vz_new = vz + dt / 6.0 * (a1[1] + 2 * a2[1] + 2 * a3[1] + a4[1])
+        new_band = band(z_new)
+        for extra in range(4):  # levels crossed in this step (at most a few at 2 ms)
+            level_index = previous_band + 1 + extra
+            crossed = (new_band >= level_index) & (vz_new < 0) & (level_index >= 0) & (level_index < m)
+            if not crossed.any():
+                break
+            r, j = rows[crossed], level_index[crossed]
+            fresh = np.isnan(out["s"][r, j])
+            r, j = r[fresh], j[fresh]
+            fraction = (z[r] - levels[j]) / (z[r] - z_new[r])
+            out["s"][r, j] = s[r] + fraction * (s_new[r] - s[r])
+            out["t"][r, j] = (k + fraction) * dt
+            out["vs"][r, j] = vs[r] + fraction * (vs_new[r] - vs[r])
+            out["vz"][r, j] = vz[r] + fraction * (vz_new[r] - vz[r])
+        previous_band = new_band
+        s, z, vs, vz = s_new, z_new, vs_new, vz_new
+        if (z < levels[-1] - step).all():
+            break
+    shape = (*V.shape[:2], V.shape[2], m)
+    return {key: value.reshape(shape).transpose(0, 1, 3, 2) for key, value in out.items()}
