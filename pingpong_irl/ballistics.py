@@ -137,6 +137,10 @@ class LaunchTable:
     flight_time: np.ndarray
     landing_along: np.ndarray
     landing_vertical: np.ndarray
+    elevations: np.ndarray
+    """Grid of the forward table (speed, elevation, drop, topspin) → landing."""
+    forward: np.ndarray
+    """Distance, time and landing velocity (along, vertical) of each forward flight; NaN: never lands."""
 
 
 def launch(hit: np.ndarray, bounce_xy: np.ndarray, speed: np.ndarray, topspin: np.ndarray | float = 0.0) -> Launch:
@@ -154,12 +158,9 @@ def launch(hit: np.ndarray, bounce_xy: np.ndarray, speed: np.ndarray, topspin: n
     drop = np.broadcast_to(hit[..., 2] - BALL_RADIUS, shape)
     speed = np.broadcast_to(np.asarray(speed, dtype=float), shape)
     topspin = np.broadcast_to(np.asarray(topspin, dtype=float), shape)
-    table = launch_table()
     points = np.stack([speed, distance, drop, topspin], axis=-1).reshape(-1, 4)
-    elevation, flight_time, along, vertical = (
-        _interpolator(name)(points).reshape(shape) for name in ("elevation", "flight_time", "landing_along",
-                                                                 "landing_vertical"))
-    del table
+    values = _interpolator()(points).reshape(*shape, 4)
+    elevation, flight_time, along, vertical = (values[..., k] for k in range(4))
     direction = np.broadcast_to(delta / np.where(distance > 0, distance, 1.0)[..., None], (*shape, 2))
     cos, sin = np.cos(elevation), np.sin(elevation)
     velocity = np.stack([speed * cos * direction[..., 0], speed * cos * direction[..., 1], speed * sin], axis=-1)
@@ -167,6 +168,55 @@ def launch(hit: np.ndarray, bounce_xy: np.ndarray, speed: np.ndarray, topspin: n
     spin = topspin_vector(direction, topspin)
     clearance = _net_clearance(hit, target, distance, elevation, along, vertical)
     return Launch(velocity, spin, elevation, flight_time, landing, clearance, np.isfinite(elevation))
+
+
+def landing(position: np.ndarray, velocity: np.ndarray, topspin: np.ndarray | float = 0.0
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Predict where balls launched from ``position`` with ``velocity`` (..., 3) come down on the table plane.
+
+    ``topspin`` [rad/s] turns about the horizontal axis across the direction of travel
+    (no sidespin). Gives (bounce point (..., 2), flight time, velocity just before the
+    bounce (..., 3)); NaN where the flight leaves the table's range.
+    """
+    position = np.asarray(position, dtype=float)
+    velocity = np.asarray(velocity, dtype=float)
+    horizontal = np.hypot(velocity[..., 0], velocity[..., 1])
+    speed = np.sqrt(horizontal**2 + velocity[..., 2] ** 2)
+    elevation = np.arctan2(velocity[..., 2], horizontal)
+    shape = np.broadcast_shapes(speed.shape, np.shape(topspin), position.shape[:-1])
+    points = np.stack([np.broadcast_to(a, shape) for a in
+                       (speed, elevation, position[..., 2] - BALL_RADIUS, np.asarray(topspin, dtype=float))], axis=-1)
+    values = _forward_interpolator()(points.reshape(-1, 4)).reshape(*shape, 4)
+    direction = velocity[..., :2] / np.where(horizontal > 0, horizontal, 1.0)[..., None]
+    bounce = position[..., :2] + values[..., 0:1] * direction
+    landing_velocity = np.concatenate([values[..., 2:3] * direction, values[..., 3:4]], axis=-1)
+    return bounce, values[..., 1], landing_velocity
+
+
+def table_bounce(velocity: np.ndarray, spin: np.ndarray, restitution: float = TABLE_RESTITUTION,
+                 friction: float = TABLE_FRICTION) -> tuple[np.ndarray, np.ndarray]:
+    """Give (velocity, spin) just after balls bounce on the table: the rigid-ball Coulomb model.
+
+    The normal speed is reversed and scaled by ``restitution``; friction at the contact
+    point opposes its slip with an impulse of at most ``friction`` × the normal impulse,
+    and stops the slip (rolling) when that suffices. Spin about z is untouched.
+    """
+    v = np.array(velocity, dtype=float)
+    w = np.array(spin, dtype=float)
+    # Velocity of the contact point (the ball's bottom, −r ẑ from its centre): v + ω × (−r ẑ).
+    slip = v[..., :2] + BALL_RADIUS * np.stack([-w[..., 1], w[..., 0]], axis=-1)
+    slip_speed = np.hypot(slip[..., 0], slip[..., 1])
+    normal = (1.0 + restitution) * np.abs(v[..., 2])
+    ratio = 1.0 + 1.0 / MOMENT_OF_INERTIA_FACTOR
+    impulse = np.minimum(slip_speed / ratio, friction * normal)
+    unit = slip / np.where(slip_speed > 0, slip_speed, 1.0)[..., None]
+    v[..., :2] -= impulse[..., None] * unit
+    v[..., 2] = restitution * np.abs(v[..., 2])
+    # Δω = (r_b × P)/I with r_b = −r ẑ and P = −impulse · unit: (impulse / (k r)) ẑ × unit.
+    turn = impulse / (MOMENT_OF_INERTIA_FACTOR * BALL_RADIUS)
+    w[..., 0] += turn * -unit[..., 1]
+    w[..., 1] += turn * unit[..., 0]
+    return v, w
 
 
 def launch_velocity(hit: np.ndarray, bounce_xy: np.ndarray, speed: np.ndarray,
@@ -230,17 +280,25 @@ def launch_table() -> LaunchTable:
                              ("vertical", crossings["vz"][i, :, k, j])):
             values = np.asarray(source)[rising][keep]
             tables[name][i, inside, k, j] = np.interp(distances[inside], s_rise, values)
+    forward = np.stack([crossings[key] for key in ("s", "t", "vs", "vz")], axis=-1)
     return LaunchTable(speeds, distances, drops, topspins, tables["elevation"], tables["flight_time"],
-                       tables["along"], tables["vertical"])
+                       tables["along"], tables["vertical"], elevations, forward)
 
 
-@lru_cache(maxsize=8)
-def _interpolator(name: str) -> RegularGridInterpolator:
-    """Give a linear interpolator of one launch-table quantity (NaN outside the table)."""
+@lru_cache(maxsize=1)
+def _interpolator() -> RegularGridInterpolator:
+    """Give one linear interpolator of the four launch-table quantities (NaN outside the table)."""
     table = launch_table()
-    values = {"elevation": table.elevation, "flight_time": table.flight_time,
-              "landing_along": table.landing_along, "landing_vertical": table.landing_vertical}[name]
+    values = np.stack([table.elevation, table.flight_time, table.landing_along, table.landing_vertical], axis=-1)
     return RegularGridInterpolator((table.speeds, table.distances, table.drops, table.topspins), values,
+                                   bounds_error=False, fill_value=np.nan)
+
+
+@lru_cache(maxsize=1)
+def _forward_interpolator() -> RegularGridInterpolator:
+    """Give a linear interpolator of the forward flights (distance, time, landing velocity)."""
+    table = launch_table()
+    return RegularGridInterpolator((table.speeds, table.elevations, table.drops, table.topspins), table.forward,
                                    bounds_error=False, fill_value=np.nan)
 
 

@@ -83,6 +83,22 @@ def _non_negative_float(text: str) -> float:
     return value
 
 
+def _positive_int(text: str) -> int:
+    """Parse a whole number ≥ 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 1, got {text!r}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    """Parse a whole number ≥ 0."""
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 0, got {text!r}")
+    return value
+
+
 def _say(args: argparse.Namespace, text: str) -> None:
     """Print a summary line to stdout unless ``--quiet``."""
     if not args.quiet:
@@ -141,6 +157,49 @@ def _run_features(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# --- simulate ------------------------------------------------------------------------
+
+def _add_simulate(commands) -> None:
+    sub = commands.add_parser(
+        "simulate", help="play a scenario's rallies with the physics simulator",
+        description="Simulate every match of a scenario (TOML). Writes the stroke table, the ground-truth "
+                    "profiles beside it (OUT with .truth.json) and, with --tracks, the ball at every physics "
+                    "step in the TT3D layout (X across the table, Y along it, Z up).")
+    sub.add_argument("scenario", metavar="SCENARIO", help="scenario file (.toml)")
+    sub.add_argument("--out", required=True, metavar="STROKES.parquet", help="output stroke table (.parquet or .csv)")
+    sub.add_argument("--tracks", metavar="TRACKS.parquet", help="also write ball tracks")
+    sub.add_argument("--seed", type=_non_negative_int, default=None, help="override the scenario's seed")
+    sub.add_argument("--jobs", type=_positive_int, default=1, metavar="N", help="parallel processes (default 1)")
+    sub.add_argument("--json", metavar="PATH", help="write a run summary as JSON")
+    _common(sub)
+    sub.set_defaults(run=_run_simulate)
+
+
+def _run_simulate(args: argparse.Namespace) -> int:
+    from .fileio import atomic_output, check_output_path, write_json
+    from .sim import load_scenario, simulate, truth_path
+    from .strokes import write_parquet, write_strokes
+
+    inputs = [args.scenario]
+    outputs = [args.out, truth_path(args.out)] + ([args.tracks] if args.tracks else []) + (
+        [args.json] if args.json else [])
+    for path in outputs:
+        check_output_path(path, force=args.force, inputs=inputs)
+    scenario = load_scenario(args.scenario)
+    result = simulate(scenario, seed=args.seed, n_jobs=args.jobs, tracks=bool(args.tracks),
+                      progress=not args.quiet and sys.stderr.isatty())
+    write_strokes(result.strokes, args.out, force=args.force, inputs=inputs, metadata={"truth": result.truth})
+    write_json(result.truth, truth_path(args.out), force=args.force, inputs=inputs)
+    if args.tracks:
+        with atomic_output(args.tracks, force=args.force, inputs=inputs) as tmp:
+            write_parquet(result.tracks, tmp)
+    summary = result.summary()
+    _json_output(args, summary, inputs)
+    _say(args, f"{summary['strokes']} strokes in {summary['rallies']} rallies "
+               f"(mean length {summary['mean_rally_length']:.1f}) -> {args.out}")
+    return EXIT_OK
+
+
 # --- demo ----------------------------------------------------------------------------
 
 def _add_demo(commands) -> None:
@@ -161,7 +220,7 @@ def _run_demo(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-_COMMANDS: list[Callable] = [_add_features, _add_demo]
+_COMMANDS: list[Callable] = [_add_features, _add_simulate, _add_demo]
 
 
 if __name__ == "__main__":  # pragma: no cover

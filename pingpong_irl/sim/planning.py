@@ -1,0 +1,315 @@
+"""Shot choice with a planning horizon: score candidate shots, look ahead, pick by softmax.
+
+Everything here is in the hitter's frame (hitter at x < 0, playing toward +x) and
+vectorised over candidate shots. A candidate is a bounce target on the receiver's half
+and a speed (topspin follows from the player's style); the flight model
+(:func:`pingpong_irl.ballistics.launch`) gives its launch, flight time and landing.
+
+The player's objective is the window value of DESIGN §4, J_H = the average of w·f over
+its own next H shots that exist: it values a shot by its expected features now (own
+error → ``lost``, ball out of the receiver's reach → ``won``) and, for H > 1, by its best
+next shots from the situation the receiver's predicted return leaves it in. A shot that
+stretches or jams the receiver comes back slow and high, and a high ball from a
+comfortable position can be smashed safely: that is what makes planning pay.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import ndtr
+
+from ..ballistics import MAGNUS_FACTOR, launch, table_bounce
+from ..features import FEATURE_NAMES, shot_features
+from ..table import BALL_RADIUS, GRAVITY, HALF_LENGTH, HALF_WIDTH
+from .footwork import receive
+from .profiles import PlayerProfile
+
+SHORT_BALL_REACH = 0.9
+EARLIEST_HIT = 0.4
+"""A player meets a ball at least this far [m] beyond its bounce."""
+"""A receiver meets a short ball at most this far [m] beyond its bounce (before a second bounce)."""
+RETURN_TARGET_X = 0.65 * HALF_LENGTH
+"""Depth [m] of the return the planner expects from the receiver (on the hitter's half)."""
+ACTION_FEATURES = ("ball_speed", "angle_lateral", "angle_elevation", "smash")
+"""Features of the stroke itself, kept whether or not the ball lands."""
+MAX_TOPSPIN = 300.0
+HIGH_BALL = 0.3
+"""Height [m] above the table from which a ball can be hit down hard without extra risk."""
+NET_MARGIN = 0.02
+"""Scale [m] of the planner's doubt about a trajectory that clears the net by little."""
+
+
+@dataclass(frozen=True)
+class Situation:
+    """What the hitter faces when it strikes (hitter's frame); fields broadcast over candidates."""
+
+    hit_x: np.ndarray
+    hit_y: np.ndarray
+    hit_z: np.ndarray
+    comfort: np.ndarray
+    receiver_y: np.ndarray
+    receiver_vy: np.ndarray
+
+
+@dataclass(frozen=True)
+class Shots:
+    """Candidate shots: targets, speeds and their launches (shape (..., K))."""
+
+    target_x: np.ndarray
+    target_y: np.ndarray
+    speed: np.ndarray
+    topspin: np.ndarray
+    velocity: np.ndarray
+    spin: np.ndarray
+    flight_time: np.ndarray
+    landing_velocity: np.ndarray
+    net_clearance: np.ndarray
+    feasible: np.ndarray
+
+
+@dataclass(frozen=True)
+class Outlook:
+    """What the hitter expects of each candidate shot."""
+
+    features: dict[str, np.ndarray]
+    """Expected features (placement × P(in), ``won`` = P(winner), ``lost`` = P(own error))."""
+    gain: np.ndarray
+    """w · expected features: the shot's expected reward."""
+    kept: np.ndarray
+    """Reward of the shot when the rally goes on (action and placement, no won/lost)."""
+    ending: np.ndarray
+    """Expected reward of the shot over the outcomes that end the rally, times their probability."""
+    p_continue: np.ndarray
+    next: Situation
+    """The hitter's predicted situation at its next own shot."""
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The shot a player decided on, with what it weighed."""
+
+    index: int
+    shots: Shots
+    values: np.ndarray
+    probabilities: np.ndarray
+    situation: Situation
+    outlook: Outlook
+
+
+def error_std(player: PlayerProfile, speed: np.ndarray, comfort: np.ndarray, hit_z: np.ndarray) -> np.ndarray:
+    """Give the std [m] of the bounce-target error of a shot (per axis).
+
+    An uncomfortable player is less accurate at any speed, and noise grows with the
+    square of the speed, faster when the player is uncomfortable and when the ball is
+    low: a high ball from a good position is the safe smash.
+    """
+    awkward = 1.0 - np.asarray(comfort, dtype=float)
+    low = np.clip((HIGH_BALL - np.asarray(hit_z, dtype=float)) / 0.15, 0.0, 1.0)
+    risk = 0.2 + 3.0 * low + 1.5 * awkward
+    return player.execution_noise * (1.0 + 2.5 * awkward) * (1.0 + (np.asarray(speed, dtype=float) / 15.0) ** 2 * risk)
+
+
+def speed_cap(player: PlayerProfile, comfort: np.ndarray) -> np.ndarray:
+    """Give the fastest shot [m/s] a player can swing at with this comfort: stretched players block."""
+    share = np.asarray(comfort, dtype=float) ** 2
+    return player.min_speed + (player.max_speed - player.min_speed) * share
+
+
+def sample_targets(rng: np.random.Generator, player: PlayerProfile, shape: tuple[int, ...],
+                   comfort: np.ndarray | float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Draw candidate (target_x, target_y, speed): uniform on the receiver's half and up to the speed cap.
+
+    ``comfort`` broadcasts against the leading axes of ``shape`` (one value per situation).
+    """
+    target_x = rng.uniform(0.0, HALF_LENGTH, shape)
+    target_y = rng.uniform(-HALF_WIDTH, HALF_WIDTH, shape)
+    top = np.asarray(speed_cap(player, comfort))[..., None] if np.ndim(comfort) else speed_cap(player, comfort)
+    speed = player.min_speed + rng.random(shape) * (top - player.min_speed)
+    return target_x, target_y, speed
+
+
+@dataclass(frozen=True)
+class BallAtLine:
+    """A ball after its bounce, where the receiving player meets it."""
+
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    after: np.ndarray
+    """Time [s] from the bounce to the meeting point."""
+    speed: np.ndarray
+    forward: np.ndarray
+    """How far [m] in front of the player's stance that point is."""
+
+
+def hitting_point(bounce_x: np.ndarray, bounce_y: np.ndarray, heading: np.ndarray, landing_velocity: np.ndarray,
+                  spin: np.ndarray, depth: float) -> BallAtLine:
+    """Give where a player standing ``depth`` behind its end line meets a ball after its bounce.
+
+    Coordinates in the frame where the ball travels toward +x. The bounce follows the
+    rigid-ball model; after it, topspin's Magnus force adds to gravity. The player takes
+    a ball at the top of its bounce when that comes before its stance (slow, high balls
+    are attacked early), never closer than :data:`EARLIEST_HIT` after the bounce and
+    never more than :data:`SHORT_BALL_REACH` after it (before a second bounce).
+    """
+    stance = HALF_LENGTH + depth
+    velocity, spin_after = table_bounce(np.nan_to_num(landing_velocity, nan=0.0), np.nan_to_num(spin, nan=0.0))
+    along = np.maximum(np.hypot(velocity[..., 0], velocity[..., 1]), 0.5)
+    rise = np.where(np.isfinite(landing_velocity[..., 2]), velocity[..., 2], 2.0)
+    unit = velocity[..., :2] / along[..., None]
+    topspin = spin_after[..., 1] * unit[..., 0] - spin_after[..., 0] * unit[..., 1]
+    fall = np.maximum(GRAVITY + MAGNUS_FACTOR * topspin * along, 0.3 * GRAVITY)
+    cos = np.maximum(np.cos(heading), 0.2)
+    apex_x = bounce_x + along * cos * rise / fall
+    x = np.clip(apex_x, bounce_x + EARLIEST_HIT, np.minimum(stance, bounce_x + SHORT_BALL_REACH))
+    after = (x - bounce_x) / (cos * along)
+    z = np.clip(BALL_RADIUS + rise * after - 0.5 * fall * after**2, -0.1, 1.2)
+    return BallAtLine(x, bounce_y + np.tan(heading) * (x - bounce_x), z, after,
+                      np.hypot(along, rise - fall * after), stance - x)
+
+
+def shots_to(situation: Situation, target_x: np.ndarray, target_y: np.ndarray, speed: np.ndarray,
+             player: PlayerProfile) -> Shots:
+    """Give the launches of shots from the situation's hit point to the targets."""
+    topspin = np.minimum(player.topspin_per_speed * speed, MAX_TOPSPIN)
+    hit = np.stack(np.broadcast_arrays(situation.hit_x[..., None], situation.hit_y[..., None],
+                                       situation.hit_z[..., None]), axis=-1)
+    flight = launch(hit, np.stack([target_x, target_y], axis=-1), speed, topspin)
+    feasible = flight.feasible & (flight.net_clearance > 0.0)
+    return Shots(target_x, target_y, speed, topspin, flight.velocity, flight.spin, flight.flight_time,
+                 flight.landing_velocity, flight.net_clearance, feasible)
+
+
+def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: PlayerProfile) -> Outlook:
+    """Give the expected features, reward and next situation of every candidate shot."""
+    sx = lambda a: np.asarray(a)[..., None]  # noqa: E731  (situation fields against candidates)
+    hit_x, hit_y, hit_z = sx(situation.hit_x), sx(situation.hit_y), sx(situation.hit_z)
+    receiver_y, receiver_vy, comfort = sx(situation.receiver_y), sx(situation.receiver_vy), sx(situation.comfort)
+    tx, ty = shots.target_x, shots.target_y
+    receiver_line = HALF_LENGTH + receiver.depth
+    columns = {"hit_x": hit_x, "hit_y": hit_y, "vx": shots.velocity[..., 0], "vy": shots.velocity[..., 1],
+               "vz": shots.velocity[..., 2], "bounce_x": tx, "bounce_y": ty, "receiver_x": receiver_line,
+               "receiver_y": receiver_y, "receiver_vy": receiver_vy,
+               "receiver_elbow_y": receiver_y + receiver.forehand * 0.2}
+    planned = shot_features(columns, np.zeros(tx.shape, dtype=np.int8), receiver.forehand)
+
+    # Own error: the target error spills over a line or into the net.
+    sigma = error_std(hitter, shots.speed, comfort, hit_z)
+    p_in = ((ndtr((HALF_LENGTH - tx) / sigma) - ndtr(-tx / sigma))
+            * (ndtr((HALF_WIDTH - ty) / sigma) - ndtr((-HALF_WIDTH - ty) / sigma))
+            * ndtr(shots.net_clearance / NET_MARGIN))
+    p_in = np.where(shots.feasible, p_in, 0.0)
+
+    # The ball where the receiver meets it, and the receiver's footwork.
+    heading = np.arctan2(ty - hit_y, tx - hit_x)
+    ball = hitting_point(tx, ty, heading, shots.landing_velocity, shots.spin, receiver.depth)
+    reception = receive(ball.y, shots.flight_time + ball.after, receiver_y, receiver_vy, planned["elbow_distance"],
+                        ball.speed, ball.forward, reaction_time=receiver.reaction_time,
+                        acceleration=receiver.max_lateral_acceleration, top_speed=receiver.max_lateral_speed,
+                        reach=receiver.reach)
+    reached = p_in * reception.reach_probability
+    fails = np.clip(0.02 + 0.6 * (1.0 - reception.comfort) ** 2 * receiver.execution_noise / 0.06, 0.0, 0.9)
+    p_win = p_in - reached
+    p_continue = reached * (1.0 - fails)
+
+    expected = {name: planned[name] * (1.0 if name in ACTION_FEATURES else p_in) for name in FEATURE_NAMES
+                if name not in ("won", "lost")}
+    expected["won"] = p_win
+    expected["lost"] = 1.0 - p_in
+    weights = hitter.weights
+    kept = sum(weights.get(name, 0.0) * np.nan_to_num(planned[name]) for name in expected
+               if name not in ("won", "lost"))
+    action = sum(weights.get(name, 0.0) * planned[name] for name in ACTION_FEATURES)
+    gain = sum(weights.get(name, 0.0) * np.nan_to_num(value) for name, value in expected.items())
+    w_won, w_lost = weights.get("won", 0.0), weights.get("lost", 0.0)
+    ending = ((1.0 - p_in) * (action + w_lost) + p_win * (kept + w_won) + reached * fails * kept)
+    return Outlook(expected, gain, kept, ending, p_continue, _next_situation(hitter, receiver, reception, ball))
+
+
+def choose_shot(situation: Situation, hitter: PlayerProfile, receiver: PlayerProfile,
+                rng: np.random.Generator, n_candidates: int, n_lookahead: tuple[int, ...]) -> Choice:
+    """Decide the shot to play: sample candidates, value each by its H-window, draw by softmax(β·J)."""
+    scalar = Situation(*(np.asarray(getattr(situation, f), dtype=float).reshape(()) for f in
+                         Situation.__dataclass_fields__))
+    tx, ty, speed = sample_targets(rng, hitter, (n_candidates,), scalar.comfort)
+    shots = shots_to(scalar, tx, ty, speed, hitter)
+    values, outlook = window_values(scalar, shots, hitter, receiver, rng, n_lookahead)
+    return _draw(scalar, shots, values, outlook, hitter.rationality, rng)
+
+
+def window_values(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: PlayerProfile,
+                  rng: np.random.Generator, n_lookahead: tuple[int, ...]) -> tuple[np.ndarray, Outlook]:
+    """Give E[J_H] of each candidate (and its outlook): its expected reward, plus its best next own shots for H > 1.
+
+    With X the reward of a shot when the rally goes on, e its expected reward over the
+    endings and c the chance it goes on, the window value of shot k after a sum S of
+    earlier rewards is (S(1 − c) + e)/k + c · max over the next shot, and the last shot
+    of the window is worth (S + E[w·f])/H.
+    """
+    outlook = assess(situation, shots, hitter, receiver)
+    return _value(outlook, np.zeros(shots.speed.shape), 1, hitter, receiver, rng, n_lookahead), outlook
+
+
+def _value(outlook: Outlook, earlier: np.ndarray, level: int, hitter: PlayerProfile, receiver: PlayerProfile,
+           rng: np.random.Generator, n_lookahead: tuple[int, ...]) -> np.ndarray:
+    """Window value of the shots of one planning level (recursive over the hitter's own shots)."""
+    horizon = hitter.horizon
+    if level == horizon:
+        return (earlier + outlook.gain) / level
+    count = n_lookahead[min(level - 1, len(n_lookahead) - 1)]
+    nxt = outlook.next
+    tx, ty, speed = sample_targets(rng, hitter, (*outlook.gain.shape, count), nxt.comfort)
+    shots = shots_to(nxt, tx, ty, speed, hitter)
+    later = assess(nxt, shots, hitter, receiver)
+    carried = earlier + outlook.kept
+    later_values = _value(later, carried[..., None], level + 1, hitter, receiver, rng, n_lookahead)
+    best = np.max(np.where(shots.feasible, later_values, -np.inf), axis=-1)
+    best = np.where(np.isfinite(best), best, carried / (level + 1))  # no feasible next shot: window stops
+    return (earlier * (1.0 - outlook.p_continue) + outlook.ending) / level + outlook.p_continue * best
+
+
+def _draw(situation: Situation, shots: Shots, values: np.ndarray, outlook: Outlook, rationality: float,
+          rng: np.random.Generator) -> Choice:
+    """Draw one feasible candidate with probability ∝ exp(β · value)."""
+    usable = shots.feasible & np.isfinite(values)
+    if not usable.any():  # a hopeless ball: the player goes for the least bad shot it can think of
+        clearance = np.where(np.isfinite(shots.flight_time), shots.net_clearance, -np.inf)
+        index = int(np.argmax(clearance))
+        probabilities = np.zeros(len(values))
+        probabilities[index] = 1.0
+        return Choice(index, shots, values, probabilities, situation, outlook)
+    logits = np.where(usable, rationality * np.where(usable, values, 0.0), -np.inf)
+    logits -= logits.max()
+    probabilities = np.exp(logits)
+    probabilities /= probabilities.sum()
+    index = int(rng.choice(len(probabilities), p=probabilities))
+    return Choice(index, shots, values, probabilities, situation, outlook)
+
+
+def _next_situation(hitter: PlayerProfile, receiver: PlayerProfile, reception, ball: BallAtLine) -> Situation:
+    """Predict the hitter's next own shot: the receiver's return is slower the less comfortable it was.
+
+    The planner expects a return of middling pace for the receiver's comfort (half its
+    speed cap) to the middle of the hitter's half, met by the same rules as any ball.
+    """
+    speed = 0.5 * (receiver.min_speed + speed_cap(receiver, reception.comfort))
+    start = np.stack(np.broadcast_arrays(-ball.x, -ball.y, ball.z), axis=-1)  # the receiver's frame
+    target = np.stack(np.broadcast_arrays(np.full_like(speed, RETURN_TARGET_X), np.zeros_like(speed)), axis=-1)
+    back = launch(start, target, speed, np.minimum(receiver.topspin_per_speed * speed, MAX_TOPSPIN))
+    heading = np.arctan2(-start[..., 1], RETURN_TARGET_X - start[..., 0])
+    meet = hitting_point(RETURN_TARGET_X, 0.0, heading, back.landing_velocity, back.spin, hitter.depth)
+    time = np.where(np.isfinite(back.flight_time), back.flight_time, 0.6) + meet.after
+    hitter_home = hitter.home_y  # in the receiver's frame the hitter's right-hand side is +y
+    hitter_meets = receive(meet.y, time, hitter_home, 0.0, np.abs(meet.y - (hitter_home + hitter.forehand * 0.2)),
+                           meet.speed, meet.forward, reaction_time=hitter.reaction_time,
+                           acceleration=hitter.max_lateral_acceleration, top_speed=hitter.max_lateral_speed,
+                           reach=hitter.reach)
+    receiver_home = receiver.home_y  # the receiver faces −x: its right-hand side is +y
+    share = np.clip(time / 0.6, 0.0, 1.0)
+    receiver_y = reception.body_y + (receiver_home - reception.body_y) * share
+    receiver_vy = np.clip((receiver_home - reception.body_y) / 0.6, -receiver.max_lateral_speed,
+                          receiver.max_lateral_speed) * (share < 1.0)
+    # Back to the hitter's frame (turn the receiver's frame by 180°).
+    return Situation(-meet.x, -meet.y, meet.z, hitter_meets.comfort, receiver_y, receiver_vy)
