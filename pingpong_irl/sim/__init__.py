@@ -1,0 +1,1 @@
+"""The rally simulator: ball physics, players, planning and rallies (DESIGN §7)."""

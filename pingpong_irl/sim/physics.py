@@ -1,0 +1,311 @@
+"""Ball flight in the side view: a pymunk engine for one ball over the table, with the net.
+
+Frame and units are the project's (DESIGN §2): x along the table, y across, z up from the
+playing surface, SI. The vertical plane x–z is a pymunk space (pymunk x = x, pymunk y = z,
+gravity (0, −g)); the ball's body carries x, z, vx, vz and the spin wy (pymunk's
+counter-clockwise angular velocity is rotation about −y, so ``angular_velocity = −wy``),
+and y, vy, wx, wz are carried beside it and advanced in the same step.
+
+**Air.** The ``velocity_func`` advances the full 3D velocity under
+a = −g ẑ − k_D |v| v + k_M ω × v (constants from :mod:`pingpong_irl.ballistics`; spin is
+constant in flight) with one RK4 step (:func:`.air.advance`), not with pymunk's Euler
+update and not with ``space.damping``, which is not drag.
+
+**Stepping.** pymunk moves the ball by x += v·dt with the velocity in the body. Before each
+step the engine puts there the step's chord velocity (displacement / dt, from the same RK4
+step as the new velocity), so that pymunk's straight drift lands on the integrated position,
+and keeps the true velocity at the step's end beside the body. The step size is chosen
+before each step: a coarse step (``coarse_dt``) in open air, shortened to the time before
+the ball could possibly touch the table or the net (a bound from the gaps to both surfaces,
+the approach speeds and the largest acceleration), and the fine step ``dt`` where a touch
+is possible within it, itself shortened for fast balls so that no step moves the ball more
+than ``max_travel`` (half a radius: the ball's centre never reaches the middle of the
+net, so it cannot tunnel). Every contact therefore begins in a fine step, and open-air steps
+can be long because their accuracy is RK4's, not pymunk's first-order update. A typical
+stroke takes a few dozen steps instead of the ~750 of a fixed 0.5 ms step and stays within
+micrometres of an exact integration (``benchmarks/physics.py``, ``tests/test_physics.py``).
+
+**Contacts** (:mod:`.contacts`). The table is a thick static box (``table_thickness``),
+the net a static box ``net_thickness`` deep at x = 0 from the surface to NET_HEIGHT. A
+contact is found after penetration; it is moved back to the moment of touching (depth /
+normal speed) and pymunk's impulse acts on the velocity of that moment. The contact is
+the rigid-ball model with Coulomb friction: with n the normal, v_n the normal speed at the
+touch and u the slip of the contact point (for the table u = (vx − r wy, vy + r wx)), the
+normal impulse is J_n = m (1 + e) v_n and the tangential impulse
+J_t = −min(m* |u|, μ J_n) u/|u|, m* = m I / (I + m r²) with I = (2/3) m r² (hollow
+sphere): the ball rolls off (u = 0 after) when m* |u| ≤ μ J_n and slides otherwise; the
+spin changes by (r n × J_t) / I, so that topspin and backspin couple with the velocity
+and wz is untouched by the table. pymunk resolves the in-plane part; the lateral part is
+applied with the same normal impulse in a post-solve callback. Table contacts count only
+for |y| ≤ W at the touch and net contacts for |y| ≤ W + NET_OVERHANG; elsewhere the ball
+passes beside. Balls clipping the top of the net are deflected by its corner and may go on.
+
+Each flight builds a fresh space (about 45 µs, a few per cent of a flight; resetting one
+space saves nothing measurable and risks carrying arbiters over), so flights are
+deterministic and independent of one another.
+"""
+
+from __future__ import annotations
+
+import atexit
+import math
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+
+from ..ballistics import NET_FRICTION, NET_RESTITUTION, TABLE_FRICTION, TABLE_RESTITUTION
+from ..errors import ScenarioError
+from ..table import BALL_RADIUS, TABLE_HEIGHT
+from .air import acceleration_bound, advance
+from .contacts import FlightState, build_space, overlaps, settle, time_to_contact
+
+__all__ = ["BallState", "Contact", "Flight", "PhysicsSettings", "fly", "build_space"]
+
+
+@dataclass(frozen=True)
+class BallState:
+    """The ball at one moment: time [s], centre [m], velocity [m/s] and spin [rad/s], project frame."""
+
+    t: float
+    x: float
+    y: float
+    z: float
+    vx: float
+    vy: float
+    vz: float
+    wx: float = 0.0
+    wy: float = 0.0
+    wz: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("t", "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz"):
+            if not math.isfinite(getattr(self, name)):
+                raise ScenarioError(f"BallState field {name!r} is {getattr(self, name)!r}; expected a finite number.")
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A touch of the table or the net, at the moment of touching (corrected for penetration)."""
+
+    kind: str
+    """"table" or "net"."""
+    t: float
+    x: float
+    y: float
+    z: float
+    """Ball centre at the touch [m] (z = BALL_RADIUS on the table's top)."""
+    after: BallState
+    """The ball just after the contact."""
+
+
+@dataclass(frozen=True)
+class Flight:
+    """What became of a ball: its contacts in order, its final state and why the flight ended."""
+
+    contacts: tuple[Contact, ...]
+    end: BallState
+    reason: str
+    """"hit_line": crossed stop_x after touching the table on stop_x's half; "floor": reached the
+    floor (z ≤ −TABLE_HEIGHT + r); "timeout": still flying after ``max_time``."""
+    track: np.ndarray | None
+    """(n, 4) rows t, x, y, z: the start, every physics step, and the end (the last step cut back
+    to the end state); None unless recorded. Steps are adaptive, so the rate varies."""
+    steps: int = 0
+    """Number of physics steps taken."""
+
+
+@dataclass(frozen=True)
+class PhysicsSettings:
+    """Step sizes, limits and contact constants of the engine; validated on construction."""
+
+    dt: float = 0.0005
+    """Fine step [s], used wherever the ball could touch the table or the net within a step."""
+    coarse_dt: float = 0.005
+    """Longest step [s] in open air. Accuracy allows 0.02 s (RK4 chords); 0.005 keeps recorded
+    tracks at 200 Hz or more, like the TT3D recordings (~180 Hz)."""
+    max_travel: float = BALL_RADIUS / 2
+    """Longest distance [m] the ball may move in a fine step: fast balls get shorter steps."""
+    max_time: float = 3.0
+    """Longest flight [s] before it ends as "timeout"."""
+    collision_slop: float = 1e-4
+    """pymunk's allowed overlap [m] (its default 0.1 is meant for pixels)."""
+    table_restitution: float = TABLE_RESTITUTION
+    table_friction: float = TABLE_FRICTION
+    net_restitution: float = NET_RESTITUTION
+    net_friction: float = NET_FRICTION
+    table_thickness: float = 0.05
+    """Depth [m] of the table's box: thick, so that no ball passes through it."""
+    net_thickness: float = 0.004
+    """Depth [m] of the net's box along x: its top cord and binding are a few millimetres."""
+
+    def __post_init__(self) -> None:
+        def need(ok: bool, name: str, expected: str) -> None:
+            if not ok:
+                raise ScenarioError(f"PhysicsSettings field {name!r} is {getattr(self, name)!r}; expected {expected}.")
+
+        for name in ("dt", "coarse_dt", "max_travel", "max_time", "collision_slop", "table_restitution",
+                     "table_friction", "net_restitution", "net_friction", "table_thickness", "net_thickness"):
+            value = getattr(self, name)
+            need(isinstance(value, (int, float)) and math.isfinite(value), name, "a finite number")
+        need(0.0 < self.dt <= 0.001, "dt", "a step in (0, 0.001] s")
+        need(self.dt <= self.coarse_dt <= 0.02, "coarse_dt", "a step in [dt, 0.02] s")
+        need(0.0 < self.max_travel <= BALL_RADIUS, "max_travel", f"a distance in (0, {BALL_RADIUS}] m")
+        need(self.max_time > 0.0, "max_time", "a positive time in s")
+        need(0.0 <= self.collision_slop <= 0.001, "collision_slop", "an overlap in [0, 0.001] m")
+        for name in ("table_restitution", "net_restitution"):
+            need(0.0 <= getattr(self, name) <= 1.0, name, "a restitution in [0, 1]")
+        for name in ("table_friction", "net_friction"):
+            need(getattr(self, name) >= 0.0, name, "a friction coefficient ≥ 0")
+        need(self.table_thickness >= BALL_RADIUS, "table_thickness", f"a depth ≥ {BALL_RADIUS} m")
+        need(0.0 < self.net_thickness <= 0.05, "net_thickness", "a depth in (0, 0.05] m")
+
+
+def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSettings = PhysicsSettings(),
+        record: bool = False) -> Flight:
+    """Fly a ball from `start` until it crosses the receiver's hitting line x = stop_x (moving away from the
+    net, after a table contact on that half), reaches the floor, or times out.
+
+    Contacts with the table and the net are reported in order; a ball that bounces twice
+    on the receiver's half before the line has both bounces reported. Raises
+    :class:`~pingpong_irl.errors.ScenarioError` for a start inside the table or the net or
+    below the floor.
+    """
+    if stop_x is not None and not (math.isfinite(stop_x) and stop_x != 0.0):
+        raise ScenarioError(f"fly() argument stop_x is {stop_x!r}; expected a nonzero finite x in m or None.")
+    s = FlightState(settings, start, stop_x, record)
+    if overlaps(s, start.x, start.y, start.z):
+        raise ScenarioError(f"fly() start ball at ({start.x}, {start.y}, {start.z}) m is inside the table or the net.")
+    if start.z <= s.floor_z:
+        raise ScenarioError(f"fly() start ball height z = {start.z} m is at or below the floor; expected > {s.floor_z}.")
+    space, body = _space(settings)
+    body.flight = s
+    body.position = (start.x, start.z)
+    body.angular_velocity = -start.wy
+    if s.track is not None:
+        s.track.append((start.t, start.x, start.y, start.z))
+    _launch(s, body, start.x, start.y, start.z, start.vx, start.vy, start.vz)
+    step = space.step
+    try:
+        while s.reason is None:
+            step(s.dt)
+            if s.pending:
+                x, y, z, vx, vy, vz = settle(s, body)
+                if s.t >= s.t_max:
+                    _finish(s, "timeout", 0.0, s.t, x, y, z, 0.0, 0.0, 0.0, vx, vy, vz)
+                else:
+                    _launch(s, body, x, y, z, vx, vy, vz)
+    finally:
+        _release(settings, space, body)
+    return Flight(contacts=tuple(Contact(kind, t, x, y, z, BallState(t, x, y, z, *after))
+                                 for kind, t, x, y, z, after in s.contacts),
+                  end=BallState(*s.end), reason=s.reason,
+                  track=None if s.track is None else np.array(s.track, dtype=float), steps=s.steps)
+
+
+_spare = threading.local()
+"""Each thread's idle engine spaces by settings, reset after every flight."""
+atexit.register(lambda: vars(_spare).clear())  # free them while pymunk's callbacks still exist
+
+
+def _space(settings: PhysicsSettings) -> tuple[pymunk.Space, pymunk.Body]:
+    """Give a clean engine space for ``settings``: this thread's idle one, or a new one."""
+    spare = getattr(_spare, "spaces", None)
+    found = spare.pop(settings, None) if spare else None  # taken out: a flight never shares its space
+    return found if found is not None else build_space(settings, velocity_func=_air_step)
+
+
+def _release(settings: PhysicsSettings, space: pymunk.Space, body: pymunk.Body) -> None:
+    """Reset a space after a flight (no arbiter, angle or state survives) and keep it for the next."""
+    for shape in list(body.shapes):  # removing the ball's shape drops its arbiters and cached impulses
+        space.remove(shape)
+        space.add(shape)
+    body.angle = 0.0
+    body.flight = None
+    spare = getattr(_spare, "spaces", None)
+    if spare is None:
+        spare = _spare.spaces = {}
+    if len(spare) >= 8:
+        spare.pop(next(iter(spare)))
+    spare[settings] = (space, body)
+
+
+# --- the step ------------------------------------------------------------------------------
+
+def _air_step(body: pymunk.Body, gravity: pymunk.Vec2d, damping: float, dt: float) -> None:
+    """pymunk velocity_func: end the flight if it is over, else choose the next step and set its chord.
+
+    On entry pymunk has drifted the body through this step with its chord velocity; y is
+    drifted the same way here, and the true velocity at the step's end is in the state.
+    """
+    s: FlightState = body.flight
+    t = s.t + dt
+    s.t = t
+    s.steps += 1
+    if s.pending:  # a contact began in this step; fly() settles it after the step
+        return
+    x, z = body.position
+    y = s.y + s.cy * dt
+    s.y = y
+    cx, cz = s.cx, s.cz
+    reason, back = None, -1.0  # back: how long before t the flight ended
+    if t >= s.t_max:
+        reason, back = "timeout", t - s.t_max
+    if s.armed and (x - s.stop_x) * s.stop_sign >= 0.0 and cx * s.stop_sign > 0.0 and (x - s.stop_x) / cx > back:
+        reason, back = "hit_line", (x - s.stop_x) / cx
+    if z <= s.floor_z and cz < 0.0 and (z - s.floor_z) / cz > back:
+        reason, back = "floor", (z - s.floor_z) / cz
+    if reason is not None:
+        _finish(s, reason, min(back, dt), t, x, y, z, cx, s.cy, cz, s.ux, s.uy, s.uz)
+        return
+    if s.track is not None:
+        s.track.append((t, x, y, z))
+    _launch(s, body, x, y, z, s.ux, s.uy, s.uz)
+
+
+def _launch(s: FlightState, body: pymunk.Body, x: float, y: float, z: float, vx: float, vy: float,
+            vz: float) -> None:
+    """Set up the next step from the ball's position and true velocity now."""
+    h = _step_size(s, x, y, z, vx, vy, vz)
+    s.ux, s.uy, s.uz, cx, s.cy, cz = advance(vx, vy, vz, s.wx, s.wy, s.wz, h)
+    body.velocity = (cx, cz)
+    s.cx, s.cz = cx, cz
+    s.dt = h
+
+
+def _step_size(s: FlightState, x: float, y: float, z: float, vx: float, vy: float, vz: float) -> float:
+    """Give the next step [s]: coarse in open air, the time to a possible touch near it, fine within reach."""
+    plane = math.sqrt(vx * vx + vz * vz)
+    speed = math.sqrt(plane * plane + vy * vy)
+    wx, wy, wz = s.wx, s.wy, s.wz
+    slack = acceleration_bound(speed, math.sqrt(wx * wx + wy * wy + wz * wz)) * s.coarse
+    fine = s.fine
+    if (plane + slack) * fine > s.max_travel:
+        fine = s.max_travel / (plane + slack)
+    reach = time_to_contact(s, x, y, z, vx, vy, vz, slack)
+    if reach <= fine:
+        return fine
+    return reach if reach < s.coarse else s.coarse
+
+
+def _finish(s: FlightState, reason: str, back: float, t: float, x: float, y: float, z: float,
+            cx: float, cy: float, cz: float, vx: float, vy: float, vz: float) -> None:
+    """End the flight ``back`` seconds before t; (x, y, z) and v are the ball at t, c the last step's chord.
+
+    ``back`` comes from the straight chord; one Newton step on the integrated flight puts
+    the end on the hitting line or the floor to well below a micrometre.
+    """
+    for refine in (True, False):
+        vxe, vye, vze, mx, my, mz = advance(vx, vy, vz, s.wx, s.wy, s.wz, -back)
+        xe, ye, ze = x - mx * back, y - my * back, z - mz * back
+        if refine and reason == "hit_line" and vxe != 0.0:
+            back += (xe - s.stop_x) / vxe
+        elif refine and reason == "floor" and vze != 0.0:
+            back += (ze - s.floor_z) / vze
+        else:
+            break
+    s.end = (t - back, xe, ye, ze, vxe, vye, vze, s.wx, s.wy, s.wz)
+    s.reason = reason
+    if s.track is not None:
+        s.track.append((t - back, xe, ye, ze))
