@@ -5,11 +5,14 @@ Prints JSON: flights per second of :func:`pingpong_irl.sim.physics.fly` on typic
 flown to a hitting line 0.5 m behind the far end line), the engine's steps per second and
 mean steps per flight, and as the ceiling the step rate of a bare pymunk space (the same
 shapes and ball, no velocity_func, no callbacks) stepped through the same flights' step
-schedules in the same run. Also the number of flights whose ball passed through the net
-(must be 0), for the typical strokes and for 40 m/s balls driven into the net, and, with
+schedules in the same run. The straightforward reference, the same engine with the fine step
+everywhere, is timed on a sample, with the largest difference it makes to where flights
+bounce and end. Also the number of flights whose ball passed through the net (must be 0),
+for the typical strokes and for 40 m/s balls driven into the net, and, with
 ``--processes`` > 1, the rate of that many worker processes.
 
-    python benchmarks/physics.py [--flights 2000] [--seed 0] [--processes 2] [--coarse-dt 0.004]
+    python benchmarks/physics.py [--flights 2000] [--reference-flights 200] [--seed 0]
+                                 [--processes 2] [--coarse-dt 0.005]
 
 ``typical_strokes`` and ``run_flights`` are importable (``benchmarks/simulate.py`` uses them).
 """
@@ -129,6 +132,11 @@ def bare_seconds(starts: list[BallState], schedules: list[np.ndarray], settings:
     return elapsed
 
 
+def _distance(a, b) -> float:
+    """Distance [m] between the positions of two ball states or contacts."""
+    return float(np.sqrt((a.x - b.x) ** 2 + (a.y - b.y) ** 2 + (a.z - b.z) ** 2))
+
+
 def _rate(args: tuple[list[BallState], PhysicsSettings]) -> float:
     """Worker: flights per second of one process on its share of strokes."""
     starts, settings = args
@@ -140,6 +148,7 @@ def _rate(args: tuple[list[BallState], PhysicsSettings]) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--flights", type=int, default=2000)
+    parser.add_argument("--reference-flights", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--processes", type=int, default=min(2, os.cpu_count() or 1))
     parser.add_argument("--coarse-dt", type=float, default=PhysicsSettings().coarse_dt)
@@ -158,6 +167,15 @@ def main() -> None:
     schedules = [np.append(dts, f.end.t - f.track[-2, 0]) for dts, f in zip(schedules, recorded)]
     bare_s = bare_seconds(starts, schedules, settings)
     bare_steps = sum(len(s) for s in schedules)
+
+    sample = starts[: args.reference_flights]  # the straightforward reference: the fine step everywhere
+    fixed = PhysicsSettings(dt=settings.dt, coarse_dt=settings.dt)
+    begin = time.perf_counter()
+    fixed_flights = run_flights(sample, fixed)
+    fixed_s = time.perf_counter() - begin
+    end_gap = max(_distance(a.end, b.end) for a, b in zip(flights, fixed_flights))
+    bounce_gap = max(_distance(a.contacts[0], b.contacts[0]) for a, b in zip(flights, fixed_flights)
+                     if a.contacts and b.contacts)
 
     drives = net_drives(200, args.seed)
     drive_flights = [fly(start, HITTING_LINE, settings=settings, record=True) for start in drives]
@@ -187,6 +205,10 @@ def main() -> None:
         "bare_pymunk_steps_timed": int(bare_steps),
         "engine_to_bare_step_ratio": float(steps.sum() / engine_s) / (bare_steps / bare_s),
         "space_build_us": build_us,
+        "fixed_fine_dt_reference": {"flights": len(sample), "flights_per_s": len(sample) / fixed_s,
+                                    "mean_steps_per_flight": float(np.mean([f.steps for f in fixed_flights])),
+                                    "speedup_of_adaptive": (len(flights) / engine_s) / (len(sample) / fixed_s),
+                                    "max_end_difference_m": end_gap, "max_first_contact_difference_m": bounce_gap},
         "reasons": {r: sum(f.reason == r for f in flights) for r in ("hit_line", "floor", "timeout")},
         "far_half_bounce_fraction": float(np.mean(far_bounce)),
         "through_net": sum(through_net(f) for f in recorded),

@@ -8,6 +8,7 @@ of them calls the engine's own integrator or contact code.
 from __future__ import annotations
 
 import pickle
+from dataclasses import astuple
 
 import numpy as np
 import pytest
@@ -282,6 +283,18 @@ def test_track_starts_at_the_start_ends_at_the_end_and_runs_forward():
     assert np.all(np.diff(flight.track[:, 0]) > 0.0)
     assert flight.track.shape == (flight.steps + 1, 4)
     assert np.diff(flight.track[:, 0]).max() <= PhysicsSettings().coarse_dt + 1e-12
+
+
+def test_a_stroke_seen_from_the_other_end_is_the_same_stroke():
+    start = BallState(0.0, -1.8, 0.1, 0.3, 11.0, 0.6, 1.0, wx=20.0, wy=100.0, wz=-40.0)
+    turned = BallState(0.0, 1.8, -0.1, 0.3, -11.0, -0.6, 1.0, wx=-20.0, wy=-100.0, wz=-40.0)
+    flight, other = fly(start, HITTING_LINE), fly(turned, -HITTING_LINE)
+    half_turn = np.array([1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0, -1.0, -1.0, 1.0])  # t, x, y, z, v, w
+    assert other.reason == flight.reason == "hit_line"
+    assert [c.kind for c in other.contacts] == [c.kind for c in flight.contacts]
+    for mine, theirs in zip([c.after for c in flight.contacts] + [flight.end],
+                            [c.after for c in other.contacts] + [other.end]):
+        np.testing.assert_allclose(np.array(astuple(theirs)), half_turn * np.array(astuple(mine)), atol=1e-9)
 
 
 def test_engine_space_pickles():

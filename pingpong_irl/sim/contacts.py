@@ -109,6 +109,9 @@ def build_space(settings: PhysicsSettings, velocity_func: Callable | None = None
     space = pymunk.Space()
     space.gravity = (0.0, -GRAVITY)  # used by the bare space; the engine's velocity_func applies its own
     space.collision_slop = settings.collision_slop
+    # No push-out of overlaps: settle() puts the ball where its bounce would have put it, and
+    # pymunk's push-out velocity, applied over the next (possibly long) step, would move it again.
+    space.collision_bias = 1.0
     static = space.static_body
     top, half_net = settings.table_thickness, 0.5 * settings.net_thickness
     table = pymunk.Poly(static, [(-HALF_LENGTH, -top), (HALF_LENGTH, -top), (HALF_LENGTH, 0.0), (-HALF_LENGTH, 0.0)])
@@ -137,21 +140,20 @@ def time_to_contact(s: FlightState, x: float, y: float, z: float, vx: float, vy:
     each axis the gap is covered no faster than the approach speed plus ``slack`` (a bound
     on how much the velocity can change within a step), so the slowest axis bounds the time.
     """
+    # Approach speeds toward +x, −x, +z, −z and toward the centre line, each with the slack.
+    right, left = (vx if vx > 0.0 else 0.0) + slack, (-vx if vx < 0.0 else 0.0) + slack
+    up, down = (vz if vz > 0.0 else 0.0) + slack, (-vz if vz < 0.0 else 0.0) + slack
+    inward = (-vy if y > 0.0 else vy)
+    inward = (inward if inward > 0.0 else 0.0) + slack
+    ay = abs(y)
     best = math.inf
     for x0, x1, z0, z1, half_width in (s.table_box, s.net_box):
-        t = 0.0
-        if x < x0:
-            t = (x0 - x) / ((vx if vx > 0.0 else 0.0) + slack)
-        elif x > x1:
-            t = (x - x1) / ((-vx if vx < 0.0 else 0.0) + slack)
-        if z < z0:
-            t = max(t, (z0 - z) / ((vz if vz > 0.0 else 0.0) + slack))
-        elif z > z1:
-            t = max(t, (z - z1) / ((-vz if vz < 0.0 else 0.0) + slack))
-        wide = abs(y) - half_width
-        if wide > 0.0:
-            inward = -vy if y > 0.0 else vy
-            t = max(t, wide / ((inward if inward > 0.0 else 0.0) + slack))
+        t = (x0 - x) / right if x < x0 else (x - x1) / left if x > x1 else 0.0
+        tz = (z0 - z) / up if z < z0 else (z - z1) / down if z > z1 else 0.0
+        if tz > t:
+            t = tz
+        if ay > half_width and (ay - half_width) / inward > t:
+            t = (ay - half_width) / inward
         if t < best:
             best = t
     return best
