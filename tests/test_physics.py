@@ -271,8 +271,8 @@ def test_same_start_gives_the_same_flight_whatever_flew_before():
     first = fly(start, HITTING_LINE, record=True)
     fly(BallState(0.0, -0.1, 0.0, NET_HEIGHT, 8.0, 0.0, 0.0), HITTING_LINE)  # a net ball in between
     second = fly(start, HITTING_LINE, record=True)
-    assert first.contacts == second.contacts and first.end == second.end and first.reason == second.reason
-    assert np.array_equal(first.track, second.track)
+    assert first == second
+    assert first != fly(start, HITTING_LINE)  # the same flight, but without its track
 
 
 def test_track_starts_at_the_start_ends_at_the_end_and_runs_forward():

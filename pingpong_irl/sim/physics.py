@@ -40,9 +40,15 @@ applied with the same normal impulse in a post-solve callback. Table contacts co
 for |y| ≤ W at the touch and net contacts for |y| ≤ W + NET_OVERHANG; elsewhere the ball
 passes beside. Balls clipping the top of the net are deflected by its corner and may go on.
 
-Each flight builds a fresh space (about 45 µs, a few per cent of a flight; resetting one
-space saves nothing measurable and risks carrying arbiters over), so flights are
-deterministic and independent of one another.
+After the contact the ball is placed where a bounce at the touch would have put it
+(pymunk's own push-out of overlaps is off, as it would move the ball again over the next
+step).
+
+Each thread keeps an idle space per settings and resets it after every flight (the ball's
+shape is taken out and put back, which drops every arbiter and cached impulse): about 5 µs
+instead of 60–100 µs for a fresh space with its callbacks. A flight depends only on its
+inputs: the same start gives a bit-identical flight in a fresh space, after other flights,
+or in another order (tested).
 """
 
 from __future__ import annotations
@@ -100,9 +106,12 @@ class Contact:
     """The ball just after the contact."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Flight:
-    """What became of a ball: its contacts in order, its final state and why the flight ended."""
+    """What became of a ball: its contacts in order, its final state and why the flight ended.
+
+    Two flights are equal when everything, the recorded track included, is identical.
+    """
 
     contacts: tuple[Contact, ...]
     end: BallState
@@ -114,6 +123,16 @@ class Flight:
     to the end state); None unless recorded. Steps are adaptive, so the rate varies."""
     steps: int = 0
     """Number of physics steps taken."""
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Flight):
+            return NotImplemented
+        same_track = (self.track is None and other.track is None) or (
+            self.track is not None and other.track is not None and np.array_equal(self.track, other.track))
+        return (self.contacts, self.end, self.reason, self.steps) == (
+            other.contacts, other.end, other.reason, other.steps) and same_track
+
+    __hash__ = None  # type: ignore[assignment]  # holds an array
 
 
 @dataclass(frozen=True)
