@@ -22,8 +22,9 @@ is possible within it, itself shortened for fast balls so that no step moves the
 than ``max_travel`` (half a radius: the ball's centre never reaches the middle of the
 net, so it cannot tunnel). Every contact therefore begins in a fine step, and open-air steps
 can be long because their accuracy is RK4's, not pymunk's first-order update. A typical
-stroke takes a few dozen steps instead of the ~750 of a fixed 0.5 ms step and stays within
-micrometres of an exact integration (``benchmarks/physics.py``, ``tests/test_physics.py``).
+stroke takes about 80 steps instead of the ~750 of a fixed 0.5 ms step, and its bounce and
+end lie within a few micrometres of both that fixed-step flight and an exact integration
+(``benchmarks/physics.py``, ``tests/test_physics.py``).
 
 **Contacts** (:mod:`.contacts`). The table is a thick static box (``table_thickness``),
 the net a static box ``net_thickness`` deep at x = 0 from the surface to NET_HEIGHT. A
