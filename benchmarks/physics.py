@@ -14,7 +14,8 @@ for the typical strokes and for 40 m/s balls driven into the net, and, with
     python benchmarks/physics.py [--flights 2000] [--reference-flights 200] [--seed 0]
                                  [--processes 2] [--coarse-dt 0.005]
 
-``typical_strokes`` and ``run_flights`` are importable (``benchmarks/simulate.py`` uses them).
+``typical_strokes``, ``run_flights`` and ``HITTING_LINE`` are importable, so that an end-to-end
+benchmark can fly the same strokes.
 """
 
 from __future__ import annotations

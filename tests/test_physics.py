@@ -12,6 +12,8 @@ from dataclasses import astuple
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from pingpong_irl.ballistics import (DRAG_FACTOR, MAGNUS_FACTOR, MOMENT_OF_INERTIA_FACTOR, TABLE_FRICTION,
@@ -129,6 +131,28 @@ def test_bounce_cases_cover_rolling_and_sliding():
 def test_table_friction_leaves_the_spin_about_the_vertical_alone():
     _, contact = _bounce_through_engine((5.0, 2.0, -3.0), (150.0, 100.0, 80.0))
     assert contact.after.wz == pytest.approx(80.0, abs=1e-9)
+
+
+def kinetic_energy(state: BallState) -> float:
+    """Translational plus rotational energy [J] of the ball."""
+    inertia = MOMENT_OF_INERTIA_FACTOR * BALL_MASS * R**2
+    return 0.5 * BALL_MASS * (state.vx**2 + state.vy**2 + state.vz**2) + 0.5 * inertia * (
+        state.wx**2 + state.wy**2 + state.wz**2)
+
+
+_speeds = st.floats(-15.0, 15.0, allow_nan=False)
+_spins = st.floats(-800.0, 800.0, allow_nan=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(vx=_speeds, vy=st.floats(-4.0, 4.0), vz=st.floats(-8.0, -0.5), wx=_spins, wy=_spins, wz=_spins)
+def test_no_table_bounce_gains_energy_and_every_bounce_is_on_the_table(vx, vy, vz, wx, wy, wz):
+    start = BallState(0.0, 0.4, 0.1, R + 0.01, vx, vy, vz, wx, wy, wz)
+    flight = fly(start, settings=PhysicsSettings(max_time=0.02))
+    touch, bounce = exact_flight(start, 0.1, table_touch).y_events[0][0], flight.contacts[0]
+    before = BallState(bounce.t, *touch[:3], *touch[3:], wx, wy, wz)
+    assert bounce.kind == "table" and bounce.z == pytest.approx(R) and abs(bounce.y) <= HALF_WIDTH
+    assert kinetic_energy(bounce.after) <= kinetic_energy(before) * (1.0 + 1e-9)
 
 
 # --- free flight ---------------------------------------------------------------------------------
