@@ -154,6 +154,7 @@ def main() -> None:
     parser.add_argument("--processes", type=int, default=min(2, os.cpu_count() or 1))
     parser.add_argument("--coarse-dt", type=float, default=PhysicsSettings().coarse_dt)
     args = parser.parse_args()
+    load = os.getloadavg()[0]  # other work on the machine slows every figure below
     settings = PhysicsSettings(coarse_dt=args.coarse_dt)
     starts = typical_strokes(args.flights, args.seed)
 
@@ -191,6 +192,8 @@ def main() -> None:
     result = {
         "benchmark": "physics",
         "python": platform.python_version(),
+        "cores": os.cpu_count(),
+        "load_average_1min_at_start": load,
         "flights": len(flights),
         "seed": args.seed,
         "fine_dt_s": settings.dt,

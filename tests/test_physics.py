@@ -309,6 +309,15 @@ def test_track_starts_at_the_start_ends_at_the_end_and_runs_forward():
     assert np.diff(flight.track[:, 0]).max() <= PhysicsSettings().coarse_dt + 1e-12
 
 
+def test_track_runs_forward_when_time_runs_out_at_a_bounce():
+    start = BallState(0.0, 0.3, 0.0, R + 0.003, 1.0, 0.0, -1.0)
+    touch = fly(start, settings=PhysicsSettings(max_time=0.1)).contacts[0].t
+    for max_time in np.linspace(touch - 0.0006, touch + 0.0006, 13):
+        flight = fly(start, settings=PhysicsSettings(max_time=max_time), record=True)
+        assert flight.reason == "timeout" and flight.end.t == pytest.approx(max_time, abs=PhysicsSettings().dt)
+        assert np.all(np.diff(flight.track[:, 0]) > 0.0) and flight.track.shape == (flight.steps + 1, 4)
+
+
 def test_a_stroke_seen_from_the_other_end_is_the_same_stroke():
     start = BallState(0.0, -1.8, 0.1, 0.3, 11.0, 0.6, 1.0, wx=20.0, wy=100.0, wz=-40.0)
     turned = BallState(0.0, 1.8, -0.1, 0.3, -11.0, -0.6, 1.0, wx=-20.0, wy=-100.0, wz=-40.0)

@@ -213,6 +213,8 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
             if s.pending:
                 x, y, z, vx, vy, vz = settle(s, body)
                 if s.t >= s.t_max:
+                    if s.track is not None:
+                        s.track.pop()  # the end takes the place of this step's row
                     _finish(s, "timeout", 0.0, s.t, x, y, z, 0.0, 0.0, 0.0, vx, vy, vz)
                 else:
                     _launch(s, body, x, y, z, vx, vy, vz)
