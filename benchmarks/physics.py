@@ -9,10 +9,12 @@ schedules in the same run. The straightforward reference, the same engine with t
 everywhere, is timed on a sample, with the largest difference it makes to where flights
 bounce and end. Also the number of flights whose ball passed through the net (must be 0),
 for the typical strokes and for 40 m/s balls driven into the net, and, with
-``--processes`` > 1, the rate of that many worker processes.
+``--processes`` > 1, the wall-clock rate of that many worker processes against one. Rates
+of one process are per CPU second by default (``--clock cpu``): the rate of a core,
+whatever else the machine runs; on an idle machine the wall clock gives the same.
 
     python benchmarks/physics.py [--flights 2000] [--reference-flights 200] [--seed 0]
-                                 [--processes 2] [--coarse-dt 0.005]
+                                 [--processes 2] [--coarse-dt 0.005] [--clock cpu]
 
 ``typical_strokes``, ``run_flights`` and ``HITTING_LINE`` are importable, so that an end-to-end
 benchmark can fly the same strokes.
@@ -119,17 +121,18 @@ def through_net(flight: Flight) -> bool:
     return bool(np.any((zc >= 0.0) & (zc < NET_HEIGHT) & (np.abs(yc) <= HALF_WIDTH + NET_OVERHANG)))
 
 
-def bare_seconds(starts: list[BallState], schedules: list[np.ndarray], settings: PhysicsSettings) -> float:
+def bare_seconds(starts: list[BallState], schedules: list[np.ndarray], settings: PhysicsSettings,
+                 clock=time.process_time) -> float:
     """Time the bare pymunk step through the given step schedules, a fresh bare space per flight."""
     elapsed = 0.0
     for start, dts in zip(starts, schedules):
         space, body = build_space(settings)
         body.position, body.velocity, body.angular_velocity = (start.x, start.z), (start.vx, start.vz), -start.wy
-        step = space.step
-        begin = time.perf_counter()
+        step, dts = space.step, [float(dt) for dt in dts]
+        begin = clock()
         for dt in dts:
             step(dt)
-        elapsed += time.perf_counter() - begin
+        elapsed += clock() - begin
     return elapsed
 
 
@@ -153,28 +156,31 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--processes", type=int, default=min(2, os.cpu_count() or 1))
     parser.add_argument("--coarse-dt", type=float, default=PhysicsSettings().coarse_dt)
+    parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu",
+                        help="time one process by its CPU time (a core's rate, whatever else runs) or the wall")
     args = parser.parse_args()
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
     load = os.getloadavg()[0]  # other work on the machine slows every figure below
     settings = PhysicsSettings(coarse_dt=args.coarse_dt)
     starts = typical_strokes(args.flights, args.seed)
 
     run_flights(starts[:50], settings)  # warm up
-    begin = time.perf_counter()
+    begin = clock()
     flights = run_flights(starts, settings)
-    engine_s = time.perf_counter() - begin
+    engine_s = clock() - begin
     steps = np.array([f.steps for f in flights])
 
     recorded = run_flights(starts, settings, record=True)  # untimed: schedules and net crossings
     schedules = [np.diff(f.track[:-1, 0]) if f.track.shape[0] > 2 else np.zeros(0) for f in recorded]
     schedules = [np.append(dts, f.end.t - f.track[-2, 0]) for dts, f in zip(schedules, recorded)]
-    bare_s = bare_seconds(starts, schedules, settings)
+    bare_s = bare_seconds(starts, schedules, settings, clock)
     bare_steps = sum(len(s) for s in schedules)
 
     sample = starts[: args.reference_flights]  # the straightforward reference: the fine step everywhere
     fixed = PhysicsSettings(dt=settings.dt, coarse_dt=settings.dt)
-    begin = time.perf_counter()
+    begin = clock()
     fixed_flights = run_flights(sample, fixed)
-    fixed_s = time.perf_counter() - begin
+    fixed_s = clock() - begin
     end_gap = max(_distance(a.end, b.end) for a, b in zip(flights, fixed_flights))
     bounce_gap = max(_distance(a.contacts[0], b.contacts[0]) for a, b in zip(flights, fixed_flights)
                      if a.contacts and b.contacts)
@@ -182,10 +188,10 @@ def main() -> None:
     drives = net_drives(200, args.seed)
     drive_flights = [fly(start, HITTING_LINE, settings=settings, record=True) for start in drives]
 
-    begin = time.perf_counter()
+    begin = clock()
     for _ in range(1000):
         build_space(settings)
-    build_us = (time.perf_counter() - begin) * 1e3
+    build_us = (clock() - begin) * 1e3
 
     far_bounce = [any(c.kind == "table" and c.x > 0 for c in f.contacts) for f in flights]
     durations = np.array([f.end.t for f in flights])
@@ -193,6 +199,7 @@ def main() -> None:
         "benchmark": "physics",
         "python": platform.python_version(),
         "cores": os.cpu_count(),
+        "clock": args.clock,
         "load_average_1min_at_start": load,
         "flights": len(flights),
         "seed": args.seed,
@@ -227,8 +234,12 @@ def main() -> None:
             begin = time.perf_counter()
             pool.map(_rate, shares)
             wall = time.perf_counter() - begin
-        result["parallel"] = {"processes": args.processes, "flights_per_s": len(starts) / wall,
-                              "speedup": (len(starts) / wall) / result["flights_per_s"]}
+        begin = time.perf_counter()
+        run_flights(starts[: len(starts) // args.processes], settings)
+        one = (len(starts) // args.processes) / (time.perf_counter() - begin)
+        result["parallel"] = {"processes": args.processes, "wall_flights_per_s": len(starts) / wall,
+                              "wall_flights_per_s_one_process": one,
+                              "speedup": (len(starts) / wall) / one}
     print(json.dumps(result, indent=2))
 
 
