@@ -142,11 +142,11 @@ def _distance(a, b) -> float:
 
 
 def _rate(args: tuple[list[BallState], PhysicsSettings]) -> float:
-    """Worker: flights per second of one process on its share of strokes."""
+    """Worker: flights per CPU second of one process on its share of strokes."""
     starts, settings = args
-    begin = time.perf_counter()
+    begin = time.process_time()
     run_flights(starts, settings)
-    return len(starts) / (time.perf_counter() - begin)
+    return len(starts) / (time.process_time() - begin)
 
 
 def main() -> None:
@@ -232,14 +232,15 @@ def main() -> None:
         with multiprocessing.get_context("spawn").Pool(args.processes) as pool:
             pool.map(_rate, [(s[:20], settings) for s, _ in shares])  # warm up the workers
             begin = time.perf_counter()
-            pool.map(_rate, shares)
+            worker_rates = pool.map(_rate, shares)
             wall = time.perf_counter() - begin
         begin = time.perf_counter()
         run_flights(starts[: len(starts) // args.processes], settings)
         one = (len(starts) // args.processes) / (time.perf_counter() - begin)
         result["parallel"] = {"processes": args.processes, "wall_flights_per_s": len(starts) / wall,
                               "wall_flights_per_s_one_process": one,
-                              "speedup": (len(starts) / wall) / one}
+                              "speedup": (len(starts) / wall) / one,
+                              "worker_flights_per_cpu_s": worker_rates}
     print(json.dumps(result, indent=2))
 
 
