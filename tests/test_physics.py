@@ -12,7 +12,7 @@ from dataclasses import astuple
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
@@ -148,8 +148,10 @@ _spins = st.floats(-800.0, 800.0, allow_nan=False)
 @given(vx=_speeds, vy=st.floats(-4.0, 4.0), vz=st.floats(-8.0, -0.5), wx=_spins, wy=_spins, wz=_spins)
 def test_no_table_bounce_gains_energy_and_every_bounce_is_on_the_table(vx, vy, vz, wx, wy, wz):
     start = BallState(0.0, 0.4, 0.1, R + 0.01, vx, vy, vz, wx, wy, wz)
-    flight = fly(start, settings=PhysicsSettings(max_time=0.02))
-    touch, bounce = exact_flight(start, 0.1, table_touch).y_events[0][0], flight.contacts[0]
+    touches = exact_flight(start, 0.1, table_touch).y_events[0]
+    assume(len(touches) > 0)  # strong backspin can lift a slow ball clear of the table
+    flight = fly(start, settings=PhysicsSettings(max_time=0.1))
+    touch, bounce = touches[0], flight.contacts[0]
     before = BallState(bounce.t, *touch[:3], *touch[3:], wx, wy, wz)
     assert bounce.kind == "table" and bounce.z == pytest.approx(R) and abs(bounce.y) <= HALF_WIDTH
     assert kinetic_energy(bounce.after) <= kinetic_energy(before) * (1.0 + 1e-9)

@@ -71,10 +71,11 @@ class FlightState:
     """
 
     __slots__ = ("t", "y", "ux", "uy", "uz", "cx", "cy", "cz", "wx", "wy", "wz", "dt", "steps", "pending",
-                 "lateral_share", "contacts", "track", "reason", "end", "armed", "stop_x", "stop_sign", "t_max",
+                 "lateral_share", "contacts", "track", "reason", "end", "armed", "stop_x", "stop_sign", "meet", "t_max",
                  "floor_z", "fine", "coarse", "max_travel", "table_box", "net_box")
 
-    def __init__(self, settings: PhysicsSettings, start: BallState, stop_x: float | None, record: bool) -> None:
+    def __init__(self, settings: PhysicsSettings, start: BallState, stop_x: float | None, record: bool,
+                 meet: Callable | None = None) -> None:
         self.t, self.y = start.t, start.y
         self.ux, self.uy, self.uz = start.vx, start.vy, start.vz
         self.cx, self.cy, self.cz = start.vx, start.vy, start.vz
@@ -90,6 +91,7 @@ class FlightState:
         self.armed = False
         self.stop_x = 0.0 if stop_x is None else float(stop_x)
         self.stop_sign = 0.0 if stop_x is None else math.copysign(1.0, stop_x)
+        self.meet = meet
         self.t_max = start.t + settings.max_time
         self.floor_z = -TABLE_HEIGHT + BALL_RADIUS
         self.fine, self.coarse, self.max_travel = settings.dt, settings.coarse_dt, settings.max_travel
@@ -183,8 +185,12 @@ def settle(s: FlightState, body: pymunk.Body) -> tuple[float, ...]:
     after = (vx, vy, vz, s.wx, s.wy, s.wz)
     for kind, t, x, y, z in s.pending:
         s.contacts.append((kind, t, x, y, z, after))
-        if kind == "table" and s.stop_sign * x > 0.0:
+        if kind == "table" and s.stop_sign * x > 0.0 and not s.armed:
             s.armed = True
+            if s.meet is not None:  # the hitting line, decided from the actual bounce
+                line = float(s.meet(x, y, t, after))
+                if math.isfinite(line) and line * s.stop_sign > 0.0:
+                    s.stop_x = line
     _, t_touch, x, y, z = s.pending[0]
     s.pending.clear()
     since = s.t - t_touch

@@ -22,6 +22,8 @@ FORWARD_COST = 0.8
 FORWARD_FREE = 0.3
 """Distance [m] toward the net a player covers by leaning, without stepping."""
 MIN_COMFORT = 0.05
+OFF_BALANCE = 0.6
+"""Seconds [s] a player with comfort 0 needs to regain balance before walking back (× (1 − q))."""
 COMFORT_SHARE = 0.45
 """Share of its reach at which a player likes the ball: nearer needs no stretch."""
 
@@ -66,19 +68,20 @@ def receive(ball_y: np.ndarray, time_to_ball: np.ndarray, body_y: np.ndarray, bo
     the player stands; ``elbow_distance`` is the ball's lateral distance from the
     player's elbow at the opponent's hit. All arrays broadcast.
     """
-    offset = np.asarray(ball_y, dtype=float) - body_y
-    direction = np.where(offset >= 0, 1.0, -1.0)
-    toward = np.asarray(body_vy, dtype=float) * direction
     time = np.asarray(time_to_ball, dtype=float)
-    drift = toward * np.minimum(reaction_time, time)
-    covered = drift + covered_distance(time - reaction_time, toward, acceleration, top_speed)
+    body_vy = np.asarray(body_vy, dtype=float)
+    # Until it reacts the player keeps its movement; then it heads for the ball.
+    drifted = body_y + body_vy * np.minimum(reaction_time, time)
+    offset = np.asarray(ball_y, dtype=float) - drifted
+    direction = np.where(offset >= 0, 1.0, -1.0)
+    toward = body_vy * direction
+    covered = covered_distance(time - reaction_time, toward, acceleration, top_speed)
     forward = FORWARD_COST * np.maximum(np.asarray(forward_distance, dtype=float) - FORWARD_FREE, 0.0)
     distance = np.abs(offset)
     comfortable = COMFORT_SHARE * reach
-    to_reach = np.hypot(np.maximum(distance - reach, 0.0), forward)
+    gap = distance - reach  # < 0: the ball is already within reach (slack)
+    margin = covered - np.hypot(np.maximum(gap, 0.0), forward) + np.maximum(-gap, 0.0)
     to_comfort = np.hypot(np.maximum(distance - comfortable, 0.0), forward)
-    margin = covered - to_reach
-    # 0 when the player gets to its comfortable distance, 1 when it only just gets the racket there.
     stretch = np.clip((to_comfort - np.maximum(covered, 0.0)) / (reach - comfortable), 0.0, 1.0)
     jam = np.exp(-(np.asarray(elbow_distance, dtype=float) / JAM_WIDTH) ** 2) * np.clip((0.8 - time) / 0.4, 0, 1)
     rush = np.clip((np.asarray(ball_speed, dtype=float) - 8.0) / 22.0, 0.0, 1.0)
@@ -87,7 +90,7 @@ def receive(ball_y: np.ndarray, time_to_ball: np.ndarray, body_y: np.ndarray, bo
     with np.errstate(over="ignore"):
         probability = 1.0 / (1.0 + np.exp(-margin / smoothing))
     moved = np.clip(distance - comfortable, 0.0, np.maximum(covered, 0.0))
-    return Reception(margin, probability, comfort, body_y + direction * moved)
+    return Reception(margin, probability, comfort, drifted + direction * moved)
 
 
 def recover(position: float, velocity: float, home: float, duration: float, acceleration: float,

@@ -57,6 +57,7 @@ from __future__ import annotations
 import atexit
 import math
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -183,7 +184,7 @@ class PhysicsSettings:
 
 
 def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSettings = PhysicsSettings(),
-        record: bool = False) -> Flight:
+        record: bool = False, meet: Callable[[float, float, float, tuple], float] | None = None) -> Flight:
     """Fly a ball from `start` until it crosses the receiver's hitting line x = stop_x (moving away from the
     net, after a table contact on that half), reaches the floor, or times out.
 
@@ -191,10 +192,14 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
     on the receiver's half before the line has both bounces reported. Raises
     :class:`~pingpong_irl.errors.ScenarioError` for a start inside the table or the net or
     below the floor.
+
+    ``meet``, when given, moves the hitting line when the ball first touches the table on
+    ``stop_x``'s half: it is called with the bounce's (x, y, t) and the ball's
+    (vx, vy, vz, wx, wy, wz) just after it, and gives the new x of the line (same sign).
     """
     if stop_x is not None and not (math.isfinite(stop_x) and stop_x != 0.0):
         raise ScenarioError(f"fly() argument stop_x is {stop_x!r}; expected a nonzero finite x in m or None.")
-    s = FlightState(settings, start, stop_x, record)
+    s = FlightState(settings, start, stop_x, record, meet)
     if overlaps(s, start.x, start.y, start.z):
         raise ScenarioError(f"fly() start ball at ({start.x}, {start.y}, {start.z}) m is inside the table or the net.")
     if start.z <= s.floor_z:

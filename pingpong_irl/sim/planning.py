@@ -23,7 +23,7 @@ from scipy.special import ndtr
 from ..ballistics import MAGNUS_FACTOR, launch, table_bounce
 from ..features import FEATURE_NAMES, shot_features
 from ..table import BALL_RADIUS, GRAVITY, HALF_LENGTH, HALF_WIDTH
-from .footwork import receive
+from .footwork import OFF_BALANCE, Reception, receive
 from .profiles import PlayerProfile
 
 SHORT_BALL_REACH = 0.9
@@ -37,6 +37,16 @@ ACTION_FEATURES = ("ball_speed", "angle_lateral", "angle_elevation", "smash")
 MAX_TOPSPIN = 300.0
 HIGH_BALL = 0.3
 """Height [m] above the table from which a ball can be hit down hard without extra risk."""
+SIGMA_POINTS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+"""Directions of the four sigma points of a round Gaussian target error (scaled by √2 σ)."""
+RETURN_SPREAD = 0.6
+RETURN_FAILURE = 0.06
+"""Share of returns a comfortable receiver with 5 cm execution noise puts into the net or out."""
+RECOVERY_TIME = 0.7
+"""Seconds [s] the planner expects a player to need to walk back home after a shot."""
+"""Lateral distance [m] to either side of the middle at which the planner expects returns."""
+ELBOW_OFFSET = 0.2
+"""Lateral distance [m] from a player's body to its playing elbow, toward the forehand."""
 NET_MARGIN = 0.02
 """Scale [m] of the planner's doubt about a trajectory that clears the net by little."""
 
@@ -130,6 +140,32 @@ def sample_targets(rng: np.random.Generator, player: PlayerProfile, shape: tuple
     return target_x, target_y, speed
 
 
+LOOKAHEAD_REPERTOIRE = np.array([
+    # (depth × L, side × W, share of the speed range up to the cap): safe deep balls first,
+    # then corners, then smashes to the corners and the middle.
+    (0.75, 0.0, 0.3), (0.8, 0.6, 0.5), (0.8, -0.6, 0.5), (0.85, 0.75, 1.0), (0.85, -0.75, 1.0),
+    (0.85, 0.0, 1.0), (0.75, 0.0, 0.6), (0.5, 0.5, 0.4), (0.5, -0.5, 0.4), (0.9, 0.3, 0.8),
+    (0.9, -0.3, 0.8), (0.3, 0.0, 0.2),
+])
+"""Shots a planning player considers for its later shots (the first ``n`` of them)."""
+
+
+def lookahead_targets(player: PlayerProfile, shape: tuple[int, ...], comfort: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Give the repertoire of later shots, (target_x, target_y, speed), of shape (*shape, n).
+
+    A fixed repertoire instead of random draws: the best of a few random shots is
+    usually a poor shot, which would make a planner think its future worse than it is.
+    """
+    count = shape[-1]
+    rows = LOOKAHEAD_REPERTOIRE[np.arange(count) % len(LOOKAHEAD_REPERTOIRE)]
+    top = np.asarray(speed_cap(player, comfort))[..., None]
+    speed = player.min_speed + rows[:, 2] * (top - player.min_speed)
+    target_x = np.broadcast_to(rows[:, 0] * HALF_LENGTH, shape)
+    target_y = np.broadcast_to(rows[:, 1] * HALF_WIDTH, shape)
+    return target_x, target_y, np.broadcast_to(speed, shape)
+
+
 @dataclass(frozen=True)
 class BallAtLine:
     """A ball after its bounce, where the receiving player meets it."""
@@ -146,24 +182,37 @@ class BallAtLine:
 
 def hitting_point(bounce_x: np.ndarray, bounce_y: np.ndarray, heading: np.ndarray, landing_velocity: np.ndarray,
                   spin: np.ndarray, depth: float) -> BallAtLine:
-    """Give where a player standing ``depth`` behind its end line meets a ball after its bounce.
+    """Give where a player standing ``depth`` behind its end line meets a ball that will bounce.
 
-    Coordinates in the frame where the ball travels toward +x. The bounce follows the
-    rigid-ball model; after it, topspin's Magnus force adds to gravity. The player takes
-    a ball at the top of its bounce when that comes before its stance (slow, high balls
-    are attacked early), never closer than :data:`EARLIEST_HIT` after the bounce and
-    never more than :data:`SHORT_BALL_REACH` after it (before a second bounce).
+    Coordinates in the frame where the ball travels toward +x; the bounce follows the
+    rigid-ball model (see :func:`meeting_after_bounce` for the rest).
+    """
+    velocity, spin_after = table_bounce(np.nan_to_num(landing_velocity, nan=0.0), np.nan_to_num(spin, nan=0.0))
+    velocity[..., 2] = np.where(np.isfinite(landing_velocity[..., 2]), velocity[..., 2], 2.0)
+    return meeting_after_bounce(bounce_x, bounce_y, heading, velocity, spin_after, depth)
+
+
+def meeting_after_bounce(bounce_x: np.ndarray, bounce_y: np.ndarray, heading: np.ndarray, velocity: np.ndarray,
+                         spin: np.ndarray, depth: float) -> BallAtLine:
+    """Give where a player standing ``depth`` behind its end line meets a ball just bounced.
+
+    ``velocity`` and ``spin`` are the ball's just after the bounce; topspin's Magnus force
+    adds to gravity. The player takes a ball at the top of its bounce when that comes
+    before its stance (slow, high balls are attacked early), never closer than
+    :data:`EARLIEST_HIT` after the bounce, never more than :data:`SHORT_BALL_REACH` after it
+    and never later than most of the way to a second bounce.
     """
     stance = HALF_LENGTH + depth
-    velocity, spin_after = table_bounce(np.nan_to_num(landing_velocity, nan=0.0), np.nan_to_num(spin, nan=0.0))
     along = np.maximum(np.hypot(velocity[..., 0], velocity[..., 1]), 0.5)
-    rise = np.where(np.isfinite(landing_velocity[..., 2]), velocity[..., 2], 2.0)
+    rise = np.maximum(velocity[..., 2], 0.0)
     unit = velocity[..., :2] / along[..., None]
-    topspin = spin_after[..., 1] * unit[..., 0] - spin_after[..., 0] * unit[..., 1]
+    topspin = spin[..., 1] * unit[..., 0] - spin[..., 0] * unit[..., 1]
     fall = np.maximum(GRAVITY + MAGNUS_FACTOR * topspin * along, 0.3 * GRAVITY)
     cos = np.maximum(np.cos(heading), 0.2)
     apex_x = bounce_x + along * cos * rise / fall
-    x = np.clip(apex_x, bounce_x + EARLIEST_HIT, np.minimum(stance, bounce_x + SHORT_BALL_REACH))
+    second = bounce_x + 0.9 * along * cos * 2.0 * rise / fall
+    latest = np.minimum(np.minimum(stance, bounce_x + SHORT_BALL_REACH), np.maximum(second, bounce_x + 0.05))
+    x = np.minimum(np.maximum(apex_x, bounce_x + EARLIEST_HIT), latest)
     after = (x - bounce_x) / (cos * along)
     z = np.clip(BALL_RADIUS + rise * after - 0.5 * fall * after**2, -0.1, 1.2)
     return BallAtLine(x, bounce_y + np.tan(heading) * (x - bounce_x), z, after,
@@ -202,15 +251,23 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
             * ndtr(shots.net_clearance / NET_MARGIN))
     p_in = np.where(shots.feasible, p_in, 0.0)
 
-    # The ball where the receiver meets it, and the receiver's footwork.
+    # The ball where the receiver meets it, and the receiver's footwork, averaged over the
+    # hitter's own target error (four sigma points with the error's mean and covariance).
     heading = np.arctan2(ty - hit_y, tx - hit_x)
-    ball = hitting_point(tx, ty, heading, shots.landing_velocity, shots.spin, receiver.depth)
-    reception = receive(ball.y, shots.flight_time + ball.after, receiver_y, receiver_vy, planned["elbow_distance"],
-                        ball.speed, ball.forward, reaction_time=receiver.reaction_time,
-                        acceleration=receiver.max_lateral_acceleration, top_speed=receiver.max_lateral_speed,
-                        reach=receiver.reach)
+    spread = np.sqrt(2.0) * sigma[..., None, None] * SIGMA_POINTS
+    px, py = tx[..., None] + spread[..., 0], ty[..., None] + spread[..., 1]
+    ball = hitting_point(px, py, heading[..., None], shots.landing_velocity[..., None, :],
+                         shots.spin[..., None, :], receiver.depth)
+    elbow = receiver_y[..., None] + receiver.forehand * ELBOW_OFFSET
+    points = receive(ball.y, shots.flight_time[..., None] + ball.after, receiver_y[..., None],
+                     receiver_vy[..., None], np.abs(ball.y - elbow), ball.speed, ball.forward,
+                     reaction_time=receiver.reaction_time, acceleration=receiver.max_lateral_acceleration,
+                     top_speed=receiver.max_lateral_speed, reach=receiver.reach)
+    reception = Reception(*(getattr(points, f).mean(axis=-1) for f in Reception.__dataclass_fields__))
+    ball = BallAtLine(*(getattr(ball, f).mean(axis=-1) for f in BallAtLine.__dataclass_fields__))
     reached = p_in * reception.reach_probability
-    fails = np.clip(0.02 + 0.6 * (1.0 - reception.comfort) ** 2 * receiver.execution_noise / 0.06, 0.0, 0.9)
+    fails = np.clip((RETURN_FAILURE + 0.6 * (1.0 - reception.comfort) ** 2) * receiver.execution_noise / 0.05,
+                    0.0, 0.9)
     p_win = p_in - reached
     p_continue = reached * (1.0 - fails)
 
@@ -225,7 +282,8 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
     gain = sum(weights.get(name, 0.0) * np.nan_to_num(value) for name, value in expected.items())
     w_won, w_lost = weights.get("won", 0.0), weights.get("lost", 0.0)
     ending = ((1.0 - p_in) * (action + w_lost) + p_win * (kept + w_won) + reached * fails * kept)
-    return Outlook(expected, gain, kept, ending, p_continue, _next_situation(hitter, receiver, reception, ball))
+    nxt = _next_situation(hitter, receiver, reception, ball, hit_y, comfort, shots.flight_time + ball.after)
+    return Outlook(expected, gain, kept, ending, p_continue, nxt)
 
 
 def choose_shot(situation: Situation, hitter: PlayerProfile, receiver: PlayerProfile,
@@ -246,7 +304,8 @@ def window_values(situation: Situation, shots: Shots, hitter: PlayerProfile, rec
     With X the reward of a shot when the rally goes on, e its expected reward over the
     endings and c the chance it goes on, the window value of shot k after a sum S of
     earlier rewards is (S(1 − c) + e)/k + c · max over the next shot, and the last shot
-    of the window is worth (S + E[w·f])/H.
+    of the window is worth (S + E[w·f])/H; "max" is the softmax expectation of the player's
+    own later choice.
     """
     outlook = assess(situation, shots, hitter, receiver)
     return _value(outlook, np.zeros(shots.speed.shape), 1, hitter, receiver, rng, n_lookahead), outlook
@@ -260,14 +319,29 @@ def _value(outlook: Outlook, earlier: np.ndarray, level: int, hitter: PlayerProf
         return (earlier + outlook.gain) / level
     count = n_lookahead[min(level - 1, len(n_lookahead) - 1)]
     nxt = outlook.next
-    tx, ty, speed = sample_targets(rng, hitter, (*outlook.gain.shape, count), nxt.comfort)
+    tx, ty, speed = lookahead_targets(hitter, (*outlook.gain.shape, count), nxt.comfort)
     shots = shots_to(nxt, tx, ty, speed, hitter)
     later = assess(nxt, shots, hitter, receiver)
     carried = earlier + outlook.kept
     later_values = _value(later, carried[..., None], level + 1, hitter, receiver, rng, n_lookahead)
-    best = np.max(np.where(shots.feasible, later_values, -np.inf), axis=-1)
-    best = np.where(np.isfinite(best), best, carried / (level + 1))  # no feasible next shot: window stops
-    return (earlier * (1.0 - outlook.p_continue) + outlook.ending) / level + outlook.p_continue * best
+    expected = _softmax_expectation(np.where(shots.feasible, later_values, -np.inf), hitter.rationality)
+    expected = np.where(np.isfinite(expected), expected, carried / (level + 1))  # nothing playable: it stops
+    return (earlier * (1.0 - outlook.p_continue) + outlook.ending) / level + outlook.p_continue * expected
+
+
+def _softmax_expectation(values: np.ndarray, rationality: float) -> np.ndarray:
+    """Give the value a player choosing by softmax(β·v) can expect from options ``values`` (last axis).
+
+    The player will choose its later shots the way it chooses this one, not always the
+    best: planning with the maximum would make it over-confident about its future.
+    """
+    top = np.max(values, axis=-1, keepdims=True)
+    safe = np.where(np.isfinite(top), top, 0.0)
+    weights = np.exp(rationality * (values - safe))
+    total = weights.sum(axis=-1)
+    with np.errstate(invalid="ignore"):
+        mean = np.where(weights > 0, weights * np.where(np.isfinite(values), values, 0.0), 0.0).sum(axis=-1) / total
+    return np.where(np.isfinite(top[..., 0]), mean, -np.inf)
 
 
 def _draw(situation: Situation, shots: Shots, values: np.ndarray, outlook: Outlook, rationality: float,
@@ -288,13 +362,17 @@ def _draw(situation: Situation, shots: Shots, values: np.ndarray, outlook: Outlo
     return Choice(index, shots, values, probabilities, situation, outlook)
 
 
-def _next_situation(hitter: PlayerProfile, receiver: PlayerProfile, reception, ball: BallAtLine) -> Situation:
+def _next_situation(hitter: PlayerProfile, receiver: PlayerProfile, reception, ball: BallAtLine,
+                    hit_y: np.ndarray, comfort: np.ndarray, time_to_ball: np.ndarray) -> Situation:
     """Predict the hitter's next own shot: the receiver's return is slower the less comfortable it was.
 
-    The planner expects a return of middling pace for the receiver's comfort (half its
-    speed cap) to the middle of the hitter's half, met by the same rules as any ball.
+    The planner expects a return at half the receiver's speed range for its comfort
+    to the middle of the hitter's half, met by the same rules as any ball; a receiver that
+    was stretched stays off balance, and out of position, for a while. The hitter walks
+    back from where it hit toward home meanwhile (after regaining balance itself), and the
+    return may come to either side of the middle.
     """
-    speed = 0.5 * (receiver.min_speed + speed_cap(receiver, reception.comfort))
+    speed = receiver.min_speed + (speed_cap(receiver, reception.comfort) - receiver.min_speed) / 2.0
     start = np.stack(np.broadcast_arrays(-ball.x, -ball.y, ball.z), axis=-1)  # the receiver's frame
     target = np.stack(np.broadcast_arrays(np.full_like(speed, RETURN_TARGET_X), np.zeros_like(speed)), axis=-1)
     back = launch(start, target, speed, np.minimum(receiver.topspin_per_speed * speed, MAX_TOPSPIN))
@@ -302,14 +380,19 @@ def _next_situation(hitter: PlayerProfile, receiver: PlayerProfile, reception, b
     meet = hitting_point(RETURN_TARGET_X, 0.0, heading, back.landing_velocity, back.spin, hitter.depth)
     time = np.where(np.isfinite(back.flight_time), back.flight_time, 0.6) + meet.after
     hitter_home = hitter.home_y  # in the receiver's frame the hitter's right-hand side is +y
-    hitter_meets = receive(meet.y, time, hitter_home, 0.0, np.abs(meet.y - (hitter_home + hitter.forehand * 0.2)),
-                           meet.speed, meet.forward, reaction_time=hitter.reaction_time,
+    walked = np.clip((time_to_ball - OFF_BALANCE * (1.0 - comfort)) / RECOVERY_TIME, 0.0, 1.0)
+    hitter_body = -hit_y + (hitter_home + hit_y) * walked
+    side_y = meet.y[..., None] + np.array([-RETURN_SPREAD, RETURN_SPREAD])
+    hitter_meets = receive(side_y, time[..., None], hitter_body[..., None], 0.0,
+                           np.abs(side_y - (hitter_body[..., None] + hitter.forehand * ELBOW_OFFSET)),
+                           meet.speed[..., None],
+                           meet.forward[..., None], reaction_time=hitter.reaction_time,
                            acceleration=hitter.max_lateral_acceleration, top_speed=hitter.max_lateral_speed,
                            reach=hitter.reach)
     receiver_home = receiver.home_y  # the receiver faces −x: its right-hand side is +y
-    share = np.clip(time / 0.6, 0.0, 1.0)
+    share = np.clip((time - OFF_BALANCE * (1.0 - reception.comfort)) / RECOVERY_TIME, 0.0, 1.0)
     receiver_y = reception.body_y + (receiver_home - reception.body_y) * share
-    receiver_vy = np.clip((receiver_home - reception.body_y) / 0.6, -receiver.max_lateral_speed,
+    receiver_vy = np.clip((receiver_home - reception.body_y) / RECOVERY_TIME, -receiver.max_lateral_speed,
                           receiver.max_lateral_speed) * (share < 1.0)
     # Back to the hitter's frame (turn the receiver's frame by 180°).
-    return Situation(-meet.x, -meet.y, meet.z, hitter_meets.comfort, receiver_y, receiver_vy)
+    return Situation(-meet.x, -meet.y, meet.z, hitter_meets.comfort.mean(axis=-1), receiver_y, receiver_vy)

@@ -15,14 +15,13 @@ import numpy as np
 
 from ..ballistics import launch
 from ..table import HALF_LENGTH
-from .footwork import receive, recover
+from .footwork import OFF_BALANCE, receive, recover
 from .physics import BallState, Flight, PhysicsSettings, fly
-from .planning import MAX_TOPSPIN, Choice, Situation, choose_shot, error_std, hitting_point
+from .planning import (ELBOW_OFFSET, MAX_TOPSPIN, Choice, Situation, choose_shot, error_std, hitting_point,
+                       meeting_after_bounce)
 from .profiles import PlayerProfile
 from .serves import choose_serve
 
-ELBOW_OFFSET = 0.2
-"""Lateral distance [m] from a player's body to its playing elbow, toward the forehand."""
 
 
 @dataclass
@@ -34,6 +33,8 @@ class Player:
     y: float
     vy: float
     t: float
+    steady: float = 0.0
+    """Time from which the player, off balance after a stretched stroke, can walk back."""
 
     @property
     def side(self) -> float:
@@ -53,7 +54,8 @@ class Player:
     def advance(self, t: float) -> None:
         """Walk back toward home until time ``t``."""
         p = self.profile
-        self.y, self.vy = recover(self.y, self.vy, self.home, t - self.t, p.max_lateral_acceleration,
+        start = max(self.t, min(self.steady, t))
+        self.y, self.vy = recover(self.y, self.vy, self.home, t - start, p.max_lateral_acceleration,
                                   p.max_lateral_speed)
         self.t = t
 
@@ -93,7 +95,9 @@ def play_rally(server: PlayerProfile, receiver: PlayerProfile, server_end: float
         start = _execute(choice, first, hitter.profile, t, side, rng)
         line_x = _meeting_line(choice, other.profile)
         last_allowed = index == max_strokes - 1
-        flight = fly(start, stop_x=None if last_allowed else side * line_x, settings=physics, record=record)
+        meet = _meeting_rule(side, other.profile)
+        flight = fly(start, stop_x=None if last_allowed else side * line_x, settings=physics, record=record,
+                     meet=None if last_allowed else meet)
         if record and flight.track is not None:
             tracks.append(flight.track if not tracks else flight.track[1:])
         row = _stroke_row(index, hitter, other, start, choice, comfort)
@@ -103,7 +107,7 @@ def play_rally(server: PlayerProfile, receiver: PlayerProfile, server_end: float
             rows.append(row)
             break
         row.update(bounce_x=bounce.x, bounce_y=bounce.y, t_bounce=bounce.t)
-        met = _meet(flight, other, start, side, line_x) if flight.reason == "hit_line" else None
+        met = _meet(flight, other, start, side) if flight.reason == "hit_line" else None
         if met is None or last_allowed:
             row.update(outcome="winner")
             rows.append(row)
@@ -112,6 +116,7 @@ def play_rally(server: PlayerProfile, receiver: PlayerProfile, server_end: float
         rows.append(row)
         comfort, other.y = float(met.comfort), float(met.body_y)
         other.vy, other.t = 0.0, flight.end.t
+        other.steady = flight.end.t + OFF_BALANCE * (1.0 - comfort)
         hitter.vy, hitter.t = 0.0, t
         ball, t = flight.end, flight.end.t
         hitter, other = other, hitter
@@ -153,6 +158,20 @@ def _execute(choice: Choice, first: tuple[float, float] | None, player: PlayerPr
                      wx=side * float(spin[0]), wy=side * float(spin[1]), wz=float(spin[2]))
 
 
+def _meeting_rule(side: float, receiver: PlayerProfile):
+    """Give the callback that places the receiver's hitting line from the ball's actual bounce."""
+
+    def line(x: float, y: float, t: float, after: tuple) -> float:
+        vx, vy, vz, wx, wy, wz = after
+        velocity = np.array([side * vx, side * vy, vz])
+        spin = np.array([side * wx, side * wy, wz])
+        ball = meeting_after_bounce(side * x, side * y, np.arctan2(velocity[1], velocity[0]), velocity, spin,
+                                    receiver.depth)
+        return side * float(ball.x)
+
+    return line
+
+
 def _meeting_line(choice: Choice, receiver: PlayerProfile) -> float:
     """Give x (hitter's frame) of the line where the receiver means to meet the planned ball."""
     shots, k, hit = choice.shots, choice.index, choice.situation
@@ -184,7 +203,7 @@ def _legal_bounce(flight: Flight, side: float, serve: bool):
     return first if not before else None
 
 
-def _meet(flight: Flight, receiver: Player, start: BallState, side: float, line_x: float):
+def _meet(flight: Flight, receiver: Player, start: BallState, side: float):
     """Give the receiver's reception of a ball at its hitting line, or None when out of reach."""
     second = [c for c in flight.contacts if c.kind == "table" and side * c.x > 0][1:]
     if second:  # bounced twice before the receiver's line
@@ -193,7 +212,7 @@ def _meet(flight: Flight, receiver: Player, start: BallState, side: float, line_
     p = receiver.profile
     speed = float(np.sqrt(end.vx**2 + end.vy**2 + end.vz**2))
     met = receive(end.y, end.t - start.t, receiver.y, receiver.vy, abs(end.y - receiver.elbow), speed,
-                  HALF_LENGTH + p.depth - line_x, reaction_time=p.reaction_time,
+                  HALF_LENGTH + p.depth - side * end.x, reaction_time=p.reaction_time,
                   acceleration=p.max_lateral_acceleration, top_speed=p.max_lateral_speed, reach=p.reach)
     return met if float(met.margin) >= 0.0 else None
 
