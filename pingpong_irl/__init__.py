@@ -15,6 +15,8 @@ from .errors import (FeatureError, FitError, LoaderError, OutputError, PingPongI
 from .features import (CELL_FEATURES, FEATURE_NAMES, FEATURES, FeatureInfo, StrokeFeatures,
                        compute_features, feature_table)
 from .irl.windows import window_means, window_members, window_table
+from .loaders import (LoadReport, LoadResult, fetch_lyon, fetch_openttgames, fetch_palsim, fetch_sony_ace,
+                      fetch_tt3d, load, load_lyon, load_openttgames, load_palsim, load_sony_ace, load_tt3d)
 from .strokes import (OPTIONAL_COLUMNS, OUTCOMES, REQUIRED_COLUMNS, read_metadata, read_strokes,
                       validate_strokes, write_strokes)
 from .table import half_turn, to_hitter_frame
@@ -29,4 +31,6 @@ __all__ = [
     "compute_features", "feature_table",
     "window_members", "window_means", "window_table",
     "half_turn", "to_hitter_frame",
+    "load", "LoadReport", "LoadResult", "load_sony_ace", "load_lyon", "load_tt3d", "load_palsim",
+    "load_openttgames", "fetch_sony_ace", "fetch_lyon", "fetch_tt3d", "fetch_palsim", "fetch_openttgames",
 ]

@@ -141,6 +141,55 @@ def _run_features(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# --- load ----------------------------------------------------------------------------
+
+LOAD_FORMATS = ("sony-ace", "lyon", "tt3d", "palsim", "openttgames")
+_FRAME_RATE_FORMATS = ("lyon", "openttgames")
+
+
+def _add_load(commands) -> None:
+    sub = commands.add_parser(
+        "load", help="read recorded rallies (Sony Ace, Lyon, TT3D, PaLSim, OpenTTGames) into a stroke table",
+        description="Read recorded data into a validated stroke table, with a report of the records read, "
+                    "dropped (by reason) and flagged, and of the features the source cannot supply.")
+    sub.add_argument("format", metavar="FORMAT", choices=LOAD_FORMATS, help=f"one of {', '.join(LOAD_FORMATS)}")
+    sub.add_argument("paths", metavar="PATH", nargs="+", help="input files or folders")
+    sub.add_argument("--out", required=True, metavar="STROKES.parquet", help="output stroke table (.parquet or .csv)")
+    sub.add_argument("--report", "--json", dest="report", metavar="REPORT.json", help="write the load report as JSON")
+    sub.add_argument("--frame-rate", type=_positive_float, default=None, metavar="FPS",
+                     help="lyon and openttgames: video frames per second (default 25 for lyon, 120 for openttgames)")
+    sub.add_argument("--gap", type=_positive_float, default=None, metavar="S",
+                     help="tt3d: longest pause between flights of one rally (default 0.6 s)")
+    _common(sub)
+    sub.set_defaults(run=_run_load, parser=sub)
+
+
+def _run_load(args: argparse.Namespace) -> int:
+    from .fileio import check_output_path, write_json
+    from .loaders import load
+    from .strokes import write_strokes
+
+    if args.frame_rate is not None and args.format not in _FRAME_RATE_FORMATS:
+        args.parser.error(f"--frame-rate applies to {' and '.join(_FRAME_RATE_FORMATS)}, not {args.format}")
+    if args.gap is not None and args.format != "tt3d":
+        args.parser.error(f"--gap applies to tt3d, not {args.format}")
+    if Path(args.out).suffix.lower() not in (".parquet", ".pq", ".csv"):
+        args.parser.error(f"--out {args.out}: expected a .parquet or .csv file name")
+    inputs = list(args.paths)
+    check_output_path(args.out, force=args.force, inputs=inputs)
+    if args.report:
+        check_output_path(args.report, force=args.force, inputs=[*inputs, args.out])
+    options = {"frame_rate": args.frame_rate} if args.frame_rate is not None else {}
+    if args.gap is not None:
+        options["gap_s"] = args.gap
+    strokes, report = load(args.format, inputs, **options)
+    write_strokes(strokes, args.out, force=args.force, metadata={"load_report": report.to_dict()}, inputs=inputs)
+    if args.report:
+        write_json(report.to_dict(), args.report, force=args.force, inputs=inputs)
+    _say(args, f"{report.summary()}\n-> {args.out}")
+    return EXIT_OK
+
+
 # --- demo ----------------------------------------------------------------------------
 
 def _add_demo(commands) -> None:
@@ -161,7 +210,7 @@ def _run_demo(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-_COMMANDS: list[Callable] = [_add_features, _add_demo]
+_COMMANDS: list[Callable] = [_add_features, _add_load, _add_demo]
 
 
 if __name__ == "__main__":  # pragma: no cover

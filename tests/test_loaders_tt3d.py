@@ -53,6 +53,7 @@ def test_outcomes_winners_hitters_and_serves_follow_the_track(tmp_path, camera_t
     assert (both["serve"] == (both["stroke_index"] == 0)).mean() >= 0.95
 
 
+@pytest.mark.slow
 def test_simulator_like_tracks_at_an_irregular_2khz_are_read(tmp_path):
     dense, truth = synthetic_tracks(6, rate_hz=None, noise_m=0.0, random_state=5, physics_dt=1e-3)
     rng = np.random.default_rng(0)
@@ -72,6 +73,7 @@ def test_simulator_like_tracks_at_an_irregular_2khz_are_read(tmp_path):
     assert "resampled at 180 Hz" in " ".join(report.notes)
 
 
+@pytest.mark.slow
 def test_hits_hidden_from_the_cameras_are_still_found(tmp_path):
     tracks, truth = synthetic_tracks(16, rate_hz=180.0, noise_m=0.002, random_state=3, untracked_s=0.03)
     strokes, _ = _load(tmp_path, tracks)

@@ -1,6 +1,19 @@
-"""Readers for real recorded data (DESIGN §8): one module per source format."""
+"""Readers for real recorded data (DESIGN §8): one module per source format.
 
+Each ``load_*`` function turns a source's files into a validated stroke table and a
+:class:`LoadReport` (records read, strokes written, records dropped by reason, values
+flagged, features the source cannot supply); :func:`load` dispatches on the format name
+the command line uses. The ``fetch_*`` helpers download the public datasets into a cache.
+"""
+
+from __future__ import annotations
+
+import os
+
+from ..errors import LoaderError
 from .ball_track import TrackSettings, find_events
+from .fetch import (dataset_files, fetch_dataset, fetch_lyon, fetch_openttgames, fetch_palsim, fetch_sony_ace,
+                    fetch_tt3d, get_data_home)
 from .lyon import load_lyon
 from .openttgames import load_openttgames
 from .palsim import load_palsim
@@ -8,5 +21,24 @@ from .report import LoadReport, LoadResult
 from .sony_ace import load_sony_ace
 from .tt3d import load_tt3d, read_tracks
 
-__all__ = ["LoadReport", "LoadResult", "TrackSettings", "find_events", "load_lyon", "load_openttgames",
-           "load_palsim", "load_sony_ace", "load_tt3d", "read_tracks"]
+LOADERS = {"sony-ace": load_sony_ace, "lyon": load_lyon, "tt3d": load_tt3d, "palsim": load_palsim,
+           "openttgames": load_openttgames}
+"""Format name (as on the command line) → loader."""
+FORMATS = tuple(LOADERS)
+
+
+def load(format: str, paths: str | os.PathLike | list, **options) -> LoadResult:
+    """Give the strokes and load report of ``paths`` read as ``format`` (see :data:`FORMATS`).
+
+    ``options`` go to the format's loader (``frame_rate`` for lyon and openttgames,
+    ``gap_s`` for tt3d, …).
+    """
+    if format not in LOADERS:
+        raise LoaderError(f"format '{format}': unknown; expected one of {', '.join(FORMATS)}.")
+    return LOADERS[format](paths, **options)
+
+
+__all__ = ["FORMATS", "LOADERS", "LoadReport", "LoadResult", "TrackSettings", "dataset_files", "fetch_dataset",
+           "fetch_lyon", "fetch_openttgames", "fetch_palsim", "fetch_sony_ace", "fetch_tt3d", "find_events",
+           "get_data_home", "load", "load_lyon", "load_openttgames", "load_palsim", "load_sony_ace", "load_tt3d",
+           "read_tracks"]

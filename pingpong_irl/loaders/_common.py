@@ -60,9 +60,9 @@ def read_text(path: Path, encodings: Sequence[str] = ("utf-8-sig",), what: str =
     try:
         raw = path.read_bytes()
     except OSError as exc:
-        raise LoaderError(f"{path}: cannot be read ({exc.strerror or exc}); expected a {what} file.") from exc
+        raise LoaderError(f"{path}: cannot be read ({exc.strerror or exc}); expected {article(what)} {what} file.") from exc
     if not raw.strip():
-        raise LoaderError(f"{path}: is empty; expected a {what} file.")
+        raise LoaderError(f"{path}: is empty; expected {article(what)} {what} file.")
     error: UnicodeDecodeError | None = None
     for encoding in encodings:
         try:
@@ -70,8 +70,9 @@ def read_text(path: Path, encodings: Sequence[str] = ("utf-8-sig",), what: str =
         except UnicodeDecodeError as exc:
             error = error or exc
     assert error is not None
-    raise LoaderError(f"{path}: is not {' or '.join(e.upper() for e in encodings)} text "
-                      f"(byte {error.start}); expected a {what} file.")
+    names = {"utf-8-sig": "UTF-8", "utf-8": "UTF-8", "latin-1": "Latin-1"}
+    raise LoaderError(f"{path}: is not {' or '.join(names.get(e, e) for e in encodings)} text "
+                      f"(byte {error.start}); expected {article(what)} {what} file.")
 
 
 def read_csv(path: Path, required: Sequence[str], what: str,
@@ -88,9 +89,9 @@ def read_csv(path: Path, required: Sequence[str], what: str,
         frame = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False, na_values=[""],
                             skipinitialspace=False, engine="c")
     except pd.errors.EmptyDataError as exc:
-        raise LoaderError(f"{path}: holds no header row; expected a {what} file.") from exc
+        raise LoaderError(f"{path}: holds no header row; expected {article(what)} {what} file.") from exc
     except (pd.errors.ParserError, ValueError, OverflowError, csv.Error) as exc:
-        raise LoaderError(f"{path}: cannot be parsed as CSV ({first_line(exc)}); expected a {what} file.") from exc
+        raise LoaderError(f"{path}: cannot be parsed as CSV ({first_line(exc)}); expected {article(what)} {what} file.") from exc
     frame.columns = [str(c).strip() for c in frame.columns]
     missing = [c for c in required if c not in frame.columns]
     if missing:
@@ -116,7 +117,7 @@ def read_json(path: Path, what: str, encodings: Sequence[str] = ("utf-8-sig",)) 
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise LoaderError(f"{path}: is not valid JSON ({exc.msg} at line {exc.lineno}, column {exc.colno}); "
-                          f"expected a {what} file.") from exc
+                          f"expected {article(what)} {what} file.") from exc
     except RecursionError as exc:
         raise LoaderError(f"{path}: is nested too deeply to be a {what} file.") from exc
 
@@ -180,6 +181,11 @@ def in_playing_area(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     return ~((np.abs(x) > PLAYING_AREA_HALF_LENGTH) | (np.abs(y) > PLAYING_AREA_HALF_WIDTH))
+
+
+def article(word: str) -> str:
+    """Give 'a' or 'an' for ``word``."""
+    return "an" if word[:1].lower() in "aeiou" else "a"
 
 
 def first_line(exc: BaseException) -> str:

@@ -143,20 +143,24 @@ def _direction(t, x, segment, rally, half: int, settings: TrackSettings) -> np.n
 
 
 def _slopes(t, x, segment, half: int) -> np.ndarray:
-    """Give the slope of a line fitted to each sample's neighbours (±half, same segment)."""
+    """Give the slope of a line fitted to each sample's neighbours (±half, same segment), by prefix sums."""
     n = len(t)
-    offsets = np.arange(-half, half + 1)
-    idx = np.clip(np.arange(n)[:, None] + offsets[None, :], 0, n - 1)
-    ok = segment[idx] == segment[:, None]
-    tau = np.where(ok, t[idx] - t[:, None], 0.0)
-    w = ok.astype(float)
-    count = w.sum(axis=1)
-    mt = (w * tau).sum(axis=1) / count
-    mx = (w * x[idx]).sum(axis=1) / count
-    cov = (w * (tau - mt[:, None]) * (x[idx] - mx[:, None])).sum(axis=1)
-    var = (w * (tau - mt[:, None]) ** 2).sum(axis=1)
+    index = np.arange(n)
+    new = np.r_[True, segment[1:] != segment[:-1]]
+    first = np.maximum.accumulate(np.where(new, index, 0))
+    last = np.minimum.accumulate(np.where(np.r_[new[1:], True], index, n - 1)[::-1])[::-1]
+    lo, hi = np.maximum(index - half, first), np.minimum(index + half, last)
+    tau = t - t[first]  # times from the segment's start keep the sums well conditioned
+
+    def window_sum(values: np.ndarray) -> np.ndarray:
+        prefix = np.r_[0.0, np.cumsum(values)]
+        return prefix[hi + 1] - prefix[lo]
+
+    count, st, sx = (hi - lo + 1).astype(float), window_sum(tau), window_sum(x)
+    stt, stx = window_sum(tau * tau), window_sum(tau * x)
+    var = count * stt - st * st
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(var > 0, cov / var, np.nan)
+        return np.where(var > 1e-12 * np.maximum(count * stt, 1e-300), (count * stx - st * sx) / var, np.nan)
 
 
 def _window(anchor: np.ndarray, side: int, t, group, step: float, span_s: float) -> tuple[np.ndarray, np.ndarray]:

@@ -111,7 +111,8 @@ def finish(frame: pd.DataFrame, *, source: str, files: Sequence[str], rows_read:
     """
     where = files[0] if len(files) == 1 else f"{files[0]} (and {len(files) - 1} more files)"
     if len(frame) == 0:
-        raise LoaderError(f"{where}: holds no strokes; expected at least one {source} stroke.")
+        why = f" (every record was dropped, most as: {max(dropped, key=dropped.get)})" if dropped else ""
+        raise LoaderError(f"{where}: holds no strokes{why}; expected at least one {source} stroke.")
     frame = frame.copy()
     frame["source"] = source
     order = pd.DataFrame({
