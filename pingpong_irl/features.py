@@ -196,7 +196,7 @@ def shot_features(columns: Mapping[str, np.ndarray], outcome: np.ndarray, foreha
         return np.full(shape, np.nan) if value is None else np.broadcast_to(np.asarray(value, dtype=float), shape)
 
     forehand = np.broadcast_to(np.asarray(forehand, dtype=float), shape)
-    sign = hitter_side_sign(get("hit_x"), get("vx"))
+    sign = hitter_side_sign(get("hit_x"), get("vx"), get("bounce_x"))
     bx, by = sign * get("bounce_x"), sign * get("bounce_y")
     vx, vy, vz = sign * get("vx"), sign * get("vy"), get("vz")
     failed = outcome >= 2

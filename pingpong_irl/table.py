@@ -40,16 +40,20 @@ CELL_SIDES = ("fh", "mid", "bh")
 """Thirds of the table across y, labelled from the receiver's handedness."""
 
 
-def hitter_side_sign(hit_x: np.ndarray, vx: np.ndarray) -> np.ndarray:
+def hitter_side_sign(hit_x: np.ndarray, vx: np.ndarray, bounce_x: np.ndarray | None = None) -> np.ndarray:
     """Give +1 where the hitter stands at x < 0 and −1 where the stroke must be mirrored.
 
     The hitter's end is the sign of ``hit_x`` (a legal hit is over or behind one's own
-    half); where ``hit_x`` is 0 or missing, the ball's direction of travel decides.
+    half); where ``hit_x`` is 0 or missing, the ball's direction of travel decides, and
+    where that is missing too, the bounce (on the receiver's half, so at the other end).
     """
     hit_x = np.asarray(hit_x, dtype=float)
     vx = np.asarray(vx, dtype=float)
     by_position = np.where(hit_x > 0.0, -1.0, 1.0)
     by_velocity = np.where(vx < 0.0, -1.0, 1.0)
+    if bounce_x is not None:
+        bounce_x = np.asarray(bounce_x, dtype=float)
+        by_velocity = np.where(np.isnan(vx) & (bounce_x < 0.0), -1.0, by_velocity)
     undecided = ~(np.abs(hit_x) > 0.0)  # True for 0 and NaN
     return np.where(undecided, by_velocity, by_position)
 
@@ -111,5 +115,6 @@ def half_turn(strokes, rows=None):
 
 def to_hitter_frame(strokes):
     """Give a copy of a stroke table with every stroke turned so that its hitter is at x < 0."""
-    sign = hitter_side_sign(strokes["hit_x"].to_numpy(dtype=float), strokes["vx"].to_numpy(dtype=float))
+    sign = hitter_side_sign(strokes["hit_x"].to_numpy(dtype=float), strokes["vx"].to_numpy(dtype=float),
+                            strokes["bounce_x"].to_numpy(dtype=float))
     return half_turn(strokes, sign < 0)

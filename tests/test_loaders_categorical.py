@@ -130,5 +130,6 @@ def test_openttgames_markup_loads_with_winners_and_no_geometry(shared_data):
     assert strokes.groupby(["match_id", "rally_id"])["stroke_index"].min().eq(0).all()
     serves = strokes[strokes["stroke_index"] == 0]
     assert serves["technique"].str.endswith("serve").all()
-    assert report.rows_read == sum(len(json.loads(p.read_text())) for p in (shared_data / "openttgames" / "events").glob("*.json"))
+    files = (shared_data / "openttgames" / "events").glob("*.json")
+    assert report.rows_read == sum(len(json.loads(p.read_text())) for p in files)
     assert sum(report.dropped.values()) > 0

@@ -64,7 +64,8 @@ def test_zones_become_cells_from_the_receivers_side_and_handedness(tmp_path):
     # d = the receiver's right: the forehand of a right-handed receiver (assumed when unknown)
     assert strokes["bounce_cell"].astype(str).tolist()[:3] == ["mid_fh", "long_bh", "long_mid"]
     (tmp_path / "A_vs_B_game.json").write_text(json.dumps(
-        {"playerA": "A", "playerB": "B", "droitier_gaucher_joueurA": "droitier", "droitier_gaucher_joueurB": "gaucher"}))
+        {"playerA": "A", "playerB": "B", "droitier_gaucher_joueurA": "droitier",
+         "droitier_gaucher_joueurB": "gaucher"}))
     strokes, _ = load_lyon(path)
     assert strokes["receiver_handedness"].astype(str).tolist()[:2] == ["left", "right"]
     assert strokes["bounce_cell"].astype(str).tolist()[:2] == ["mid_bh", "long_bh"]
@@ -164,3 +165,25 @@ def test_all_three_schema_families_load_with_their_counts(shared_data):
     everything, report = load_lyon(folder)
     assert report.strokes == 101 + 69 + 363 + 363 and len(report.files) == 4
     assert set(report.unavailable_features) == {"ball_speed", "angle_elevation", "smash"}
+
+
+def test_without_hit_positions_the_bounce_tells_the_hitters_end(tmp_path):
+    from pingpong_irl.table import hitter_side_sign
+
+    assert hitter_side_sign(np.array([np.nan, np.nan, -1.0]), np.array([np.nan, np.nan, np.nan]),
+                            np.array([0.6, -0.6, -0.6])).tolist() == [1.0, -1.0, 1.0]
+    strokes, _ = load_lyon(plain_csv(tmp_path, TWO_POINTS))
+    features = compute_features(strokes).values
+    # stroke 1: B (at x > 0) plays to -1.10 m; in B's frame that is 1.10 m deep, 0.27 m from the end line
+    assert features["edge_end"].iloc[1] == pytest.approx(HALF_LENGTH - 1.10)
+
+
+@pytest.mark.realdata
+def test_the_plain_family_gets_placement_features_from_bounces_alone(shared_data):
+    strokes, _ = load_lyon(shared_data / "lyon" / "ALEXIS-LEBRUN_vs_DARKO-JORGIC_annotation.csv")
+    landed = strokes["bounce_x"].notna().to_numpy()
+    features = compute_features(strokes.drop(columns="bounce_cell")).values
+    assert features.loc[landed, ["edge_side", "edge_end"]].notna().all().all()
+    cells = features.loc[landed, list(CELL_FEATURES)].idxmax(axis=1).str.removeprefix("cell_")
+    zone = strokes.loc[landed, "bounce_cell"].astype(str)
+    assert (cells == zone)[strokes.loc[landed, "bounce_cell"].notna()].mean() > 0.9

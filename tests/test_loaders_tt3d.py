@@ -4,6 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from pingpong_irl import LoaderError
 from pingpong_irl.loaders import load_tt3d
 from pingpong_irl.loaders.tt3d import DEFAULT_GAP_S
 from pingpong_irl.table import HALF_LENGTH, HALF_WIDTH
@@ -125,7 +126,7 @@ def test_a_ball_that_turns_back_at_the_net_is_a_net_ball(tmp_path):
                           "Z": track["z"]})
     strokes, report = _load(tmp_path, frame)
     assert strokes["outcome"].tolist() == ["net"] and strokes["rally_winner"].tolist() == ["player_xpos"]
-    assert list(report.dropped.values())[0] >= len(back) - 3  # the ball's way back belongs to no flight
+    assert report.rallies == 1 and strokes["bounce_x"].isna().all()
 
 
 def test_tracks_without_rally_ids_split_at_long_pauses(tmp_path, camera_tracks):
@@ -147,7 +148,8 @@ def _independent_chains(folder) -> list[list[str]]:
     rows = []
     for path in sorted(folder.glob("*.csv")):
         f = pd.read_csv(path)
-        rows.append((path.stem, f["Timestamp"].iloc[0], f["Timestamp"].iloc[-1], np.sign(f["Y"].iloc[-1] - f["Y"].iloc[0])))
+        way = np.sign(f["Y"].iloc[-1] - f["Y"].iloc[0])
+        rows.append((path.stem, f["Timestamp"].iloc[0], f["Timestamp"].iloc[-1], way))
     rows.sort(key=lambda r: r[1])
     chains = [[rows[0][0]]]
     for previous, current in zip(rows, rows[1:]):
@@ -172,10 +174,35 @@ def test_tt3d_flights_chain_into_rallies_of_one_stroke_each(tt3d, shared_data):
 def test_tt3d_bounces_lie_on_the_receivers_half_and_speeds_are_plausible(tt3d):
     strokes, report = tt3d
     assert strokes["bounce_x"].notna().all()  # every TT3D flight lands on the far half
-    assert (strokes["bounce_x"].abs() <= HALF_LENGTH + 0.02).all() and (strokes["bounce_y"].abs() <= HALF_WIDTH + 0.02).all()
+    assert (strokes["bounce_x"].abs() <= HALF_LENGTH + 0.02).all()
+    assert (strokes["bounce_y"].abs() <= HALF_WIDTH + 0.02).all()
     assert (np.sign(strokes["bounce_x"]) == np.where(strokes["hitter"] == "player_xneg", 1, -1)).all()
     speed = np.sqrt(strokes["vx"] ** 2 + strokes["vy"] ** 2 + strokes["vz"] ** 2)
     assert speed.between(2.0, 20.0).all()  # two amateur players
     assert (strokes["t_bounce"] - strokes["t_hit"]).between(0.1, 1.0).all()
     assert report.flagged == {}
     assert set(report.unavailable_features) == {"opp_distance", "opp_motion", "elbow_distance"}
+
+
+def test_a_toss_before_the_serve_is_not_a_flight(tmp_path):
+    tracks, truth = synthetic_tracks(3, rate_hz=180.0, noise_m=0.001, random_state=8)
+    parts = []
+    for rally, track in tracks.groupby("rally_id"):
+        start = track.iloc[0]
+        lead = np.arange(1, 73)[::-1] / 180.0  # 0.4 s of a vertical toss before the serve
+        toss = pd.DataFrame({"match_id": start.match_id, "rally_id": rally, "Timestamp": start.Timestamp - lead,
+                             "X": start.X, "Y": start.Y, "Z": start.Z + 2.0 * lead - 4.905 * lead**2})
+        parts += [toss, track]
+    strokes, report = _load(tmp_path, pd.concat(parts))
+    score = score_detection(strokes, truth, tolerance_s=0.02)
+    assert score["precision"] == score["recall"] == 1.0
+    assert 3 * 72 <= sum(report.dropped.values()) <= 3 * 73  # the toss, and at most the hit's own sample
+
+
+def test_a_ball_that_never_travels_is_no_stroke(tmp_path):
+    t = np.arange(0, 1, 1 / 180)
+    frame = pd.DataFrame({"Timestamp": t, "X": 0.1, "Y": 1.0, "Z": 0.5})
+    path = tmp_path / "still.csv"
+    frame.to_csv(path, index=False)
+    with pytest.raises(LoaderError, match="still.csv: holds no strokes"):
+        load_tt3d(path)

@@ -60,7 +60,8 @@ def read_text(path: Path, encodings: Sequence[str] = ("utf-8-sig",), what: str =
     try:
         raw = path.read_bytes()
     except OSError as exc:
-        raise LoaderError(f"{path}: cannot be read ({exc.strerror or exc}); expected {article(what)} {what} file.") from exc
+        raise LoaderError(f"{path}: cannot be read ({exc.strerror or exc}); "
+                          f"expected {article(what)} {what} file.") from exc
     if not raw.strip():
         raise LoaderError(f"{path}: is empty; expected {article(what)} {what} file.")
     error: UnicodeDecodeError | None = None
@@ -91,7 +92,8 @@ def read_csv(path: Path, required: Sequence[str], what: str,
     except pd.errors.EmptyDataError as exc:
         raise LoaderError(f"{path}: holds no header row; expected {article(what)} {what} file.") from exc
     except (pd.errors.ParserError, ValueError, OverflowError, csv.Error) as exc:
-        raise LoaderError(f"{path}: cannot be parsed as CSV ({first_line(exc)}); expected {article(what)} {what} file.") from exc
+        raise LoaderError(f"{path}: cannot be parsed as CSV ({first_line(exc)}); "
+                          f"expected {article(what)} {what} file.") from exc
     frame.columns = [str(c).strip() for c in frame.columns]
     missing = [c for c in required if c not in frame.columns]
     if missing:

@@ -30,9 +30,8 @@ class TrackSettings:
     """Span [s] of samples on each side of an event used by its polynomial fits."""
     velocity_window_s: float = 0.08
     """Span [s] after a hit used to fit the outgoing position and velocity."""
-    min_run_s: float = 0.06
-    """A stretch of travel shorter than this and than ``min_run_m`` is noise, not a flight."""
     min_run_m: float = 0.25
+    """A stretch of one direction covering less than this [m] along x is noise (or a toss), not a flight."""
     net_zone_m: float = 0.2
     """A turning point this close to the net (|x|) is the net, not a racket."""
     bounce_height_m: float = 0.08
@@ -41,6 +40,8 @@ class TrackSettings:
     """How far outside the surface a bounce may be found (measurement error)."""
     segment_gap_s: float = 0.03
     """A pause between samples longer than this splits the track (fits never span it)."""
+    min_speed_along_mps: float = 1.0
+    """A rally's first flight starts where the ball first travels this fast along x (not a toss)."""
 
 
 def find_events(rally: np.ndarray, t: np.ndarray, pos: np.ndarray,
@@ -51,8 +52,10 @@ def find_events(rally: np.ndarray, t: np.ndarray, pos: np.ndarray,
     Gives one row per hit, in order (rally, sample index, direction of travel ±1, serve,
     t_hit, hit position, velocity just after it, the flight's first bounce on the
     receiver's half, ``own_bounce`` = it bounced on the hitter's half before (a serve),
-    ``reach`` = the farthest the ball got toward the receiver, and ``ended_at_net``), and a mask of the samples that belong to no flight (after the ball
-    met the net, or a turning point too close to the end of the track).
+    ``reach`` = the farthest the ball got toward the receiver, ``ended_at_net``, and
+    ``cut_short``: the receiver turned the ball back but the track ends too soon to fit it), and a
+    mask of the samples that belong to no flight (after the ball met the net, or a turning
+    point too close to the end of the track).
     """
     n = len(t)
     x = pos[:, 0]
@@ -61,13 +64,24 @@ def find_events(rally: np.ndarray, t: np.ndarray, pos: np.ndarray,
     steps = np.diff(t)[(np.diff(t) > 0) & ~gaps] if n > 1 else np.array([])
     step = float(np.median(steps)) if steps.size else 1.0
     half = max(1, int(round(settings.slope_window_s / step)))
-    direction = _direction(t, x, segment, rally, half, settings)
+    direction, slope = _direction(t, x, segment, rally, half, settings)
 
     # Runs of one direction within a rally: each run after the first starts at a turning point.
     start = np.r_[True, (rally[1:] != rally[:-1]) | (direction[1:] != direction[:-1])]
     run_first = np.flatnonzero(start)
     first_of_rally = np.r_[True, rally[run_first[1:]] != rally[run_first[1:] - 1]]
     turning = run_first.copy()
+    # A rally's first flight starts where the ball first moves fast along x (after any toss):
+    # the first sample whose step from the previous one is that fast, found by the local slope.
+    speed_step = np.r_[0.0, np.abs(np.diff(x)) / np.maximum(np.diff(t), 1e-9)]
+    speed_step[start | np.r_[True, segment[1:] != segment[:-1]]] = 0.0
+    fast = (np.abs(slope) >= settings.min_speed_along_mps) & (speed_step >= settings.min_speed_along_mps)
+    run_id = np.cumsum(start)
+    first_fast = pd.Series(np.flatnonzero(fast)).groupby(run_id[fast]).min()
+    serve_start = first_fast.reindex(np.arange(1, len(run_first) + 1)).to_numpy()
+    resting = np.abs(slope[run_first]) < settings.min_speed_along_mps
+    tossed = first_of_rally & resting & np.isfinite(serve_start) & (serve_start > run_first)
+    turning[tossed] = serve_start[tossed].astype(int)
     later = np.flatnonzero(~first_of_rally)
     if later.size:  # the turning sample is the extreme x (toward the hitter) near the change of direction
         anchor = run_first[later]
@@ -76,9 +90,11 @@ def find_events(rally: np.ndarray, t: np.ndarray, pos: np.ndarray,
         score = np.where(ok, -direction[anchor][:, None] * x[idx], -np.inf)
         turning[later] = idx[np.arange(later.size), score.argmax(axis=1)]
     at_net = ~first_of_rally & (np.abs(x[turning]) < settings.net_zone_m)
-    t_hit, state, enough = _hit_states(t, pos, rally, turning, first_of_rally, step, settings)
-    # A run after the net, or one too short to fit, ends the rally's flights.
-    stops = at_net | ~enough
+    # A tossed serve is a turn like any other (from rest along x); an untossed one starts the track.
+    t_hit, state, enough = _hit_states(t, pos, rally, turning, first_of_rally & ~tossed, step, settings)
+    # A run after the net, one too short to fit, or one that hardly travels ends the rally's flights.
+    extent = pd.Series(x).groupby(np.cumsum(start)).agg(np.ptp).to_numpy()
+    stops = at_net | ~enough | (extent < settings.min_run_m)
     run_rally = rally[run_first]
     stopped = pd.Series(stops).groupby(run_rally).cummax().to_numpy()
     is_hit = ~stopped
@@ -86,7 +102,9 @@ def find_events(rally: np.ndarray, t: np.ndarray, pos: np.ndarray,
     ended_at_net = np.r_[at_net[1:] & (run_rally[1:] == run_rally[:-1]), False] & is_hit
 
     run_of_sample = np.cumsum(start) - 1
-    orphan = stopped[run_of_sample]
+    before_serve = np.arange(n) < turning[run_of_sample]
+    before_serve &= first_of_rally[run_of_sample]
+    orphan = stopped[run_of_sample] | before_serve
     hits = np.flatnonzero(is_hit)
     table = pd.DataFrame({
         "rally": run_rally[hits], "sample": turning[hits], "direction": direction[run_first[hits]],
@@ -123,23 +141,24 @@ def find_events(rally: np.ndarray, t: np.ndarray, pos: np.ndarray,
 
 # --- helpers -------------------------------------------------------------------------
 
-def _direction(t, x, segment, rally, half: int, settings: TrackSettings) -> np.ndarray:
-    """Give the direction of travel along x (±1) of every sample, noise runs merged away."""
+def _direction(t, x, segment, rally, half: int, settings: TrackSettings) -> tuple[np.ndarray, np.ndarray]:
+    """Give every sample's direction of travel along x (±1, noise runs merged away) and local speed along x."""
     slope = _slopes(t, x, segment, half)
     direction = np.sign(slope)
     direction[direction == 0] = np.nan
-    # A stretch of one sign that is both brief and short is noise: take its neighbours' direction.
+    # A stretch of one sign that hardly travels along x is noise: take its neighbours' direction.
     for _ in range(2):
         filled = pd.Series(direction).groupby(rally).ffill().groupby(rally).bfill().to_numpy()
         start = np.r_[True, (rally[1:] != rally[:-1]) | (filled[1:] != filled[:-1])]
         run = np.cumsum(start) - 1
         frame = pd.DataFrame({"run": run, "t": t, "x": x})
-        span = frame.groupby("run").agg(t0=("t", "min"), t1=("t", "max"), x0=("x", "min"), x1=("x", "max"))
-        brief = ((span["t1"] - span["t0"]) < settings.min_run_s) & ((span["x1"] - span["x0"]) < settings.min_run_m)
+        span = frame.groupby("run").agg(x0=("x", "min"), x1=("x", "max"))
+        brief = (span["x1"] - span["x0"]) < settings.min_run_m
         alone = brief.to_numpy()[run]
         rally_runs = pd.Series(run).groupby(rally).transform("nunique").to_numpy()
         direction = np.where(alone & (rally_runs > 1), np.nan, filled)
-    return pd.Series(direction).groupby(rally).ffill().groupby(rally).bfill().fillna(1.0).to_numpy()
+    filled = pd.Series(direction).groupby(rally).ffill().groupby(rally).bfill().fillna(1.0).to_numpy()
+    return filled, np.nan_to_num(slope)
 
 
 def _slopes(t, x, segment, half: int) -> np.ndarray:

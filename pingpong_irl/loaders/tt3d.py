@@ -69,9 +69,12 @@ def load_tt3d(paths: str | os.PathLike | list, *, gap_s: float = DEFAULT_GAP_S,
         notes.append(f"tracks resampled at {resample_hz:g} Hz before detection")
     codes, keys = pd.factorize(pd.MultiIndex.from_frame(samples[["match_id", "rally_id"]]))
     events, orphan = find_events(codes, samples["t"].to_numpy(), samples[["x", "y", "z"]].to_numpy(), settings)
-    dropped.add("track sample in no detected flight (after the net, or a last turn too short to fit)",
+    dropped.add("track sample in no detected flight (before the first hit, after the net, or in a last "
+                "turn too short to fit)",
                 int(orphan.sum()))
     strokes = _strokes(events, keys, samples, players, notes)
+    if strokes.empty:
+        return finish(strokes, source=SOURCE, files=[str(f) for f in files], rows_read=rows, dropped=dropped)
     notes = ["TT3D axes → project frame: x = Y, y = −X, z = Z",
              "stroke_index counts a rally's tracked strokes; 'serve' marks strokes whose ball bounced on the "
              "hitter's own half first (a track may start after the serve)",
@@ -220,6 +223,10 @@ def _strokes(events: pd.DataFrame, keys, samples: pd.DataFrame, players, notes: 
     landed = events["bounce_x"].notna().to_numpy()
     at_net = events["ended_at_net"].to_numpy() | (events["reach"].to_numpy() < 0.1)
     outcome = np.where(~last, "in", np.where(landed, "winner", np.where(at_net, "net", "out")))
+    cut = int(events["cut_short"].to_numpy()[last].sum())
+    if cut:
+        notes.append(f"{cut} rallies end with a return too short to measure: their last measured stroke "
+                     f"is scored as unreturned")
     unlanded = int((~last & ~landed).sum())
     if unlanded:
         notes.append(f"{unlanded} strokes were returned without a detected bounce on the receiver's half")
