@@ -132,3 +132,16 @@ def test_load_tt3d_folder_from_the_command_line(tmp_path, shared_data, capsys):
     out = tmp_path / "tt3d.parquet"
     assert main(["load", "tt3d", str(shared_data / "tt3d"), "--out", str(out), "--gap", "0.6"]) == 0
     assert len(read_strokes(out)) == 80 and "43 rallies" in capsys.readouterr().out
+
+
+def test_load_debug_shows_the_traceback_and_help_lists_the_options(tmp_path):
+    import subprocess
+    import sys
+
+    empty = tmp_path / "empty.csv"
+    empty.write_text("")
+    with pytest.raises(LoaderError, match="empty.csv: is empty"):
+        main(["load", "lyon", str(empty), "--out", str(tmp_path / "s.parquet"), "--debug"])
+    result = subprocess.run([sys.executable, "-m", "pingpong_irl.cli", "load", "--help"], capture_output=True, text=True)
+    assert result.returncode == 0
+    assert all(option in result.stdout for option in ("--out", "--report", "--frame-rate", "--force", "--quiet"))

@@ -72,9 +72,9 @@ def test_zones_become_cells_from_the_receivers_side_and_handedness(tmp_path):
 
 
 def test_latin1_files_are_read(tmp_path):
-    rows = [r.replace("A,", "Léa,").replace(",A", ",Léa") for r in TWO_POINTS]
+    rows = [r.replace("A,", "Étoile,").replace(",A", ",Étoile") for r in TWO_POINTS]
     strokes, report = load_lyon(plain_csv(tmp_path, rows, encoding="latin-1"))
-    assert "Léa" in set(strokes["hitter"])
+    assert "Étoile" in set(strokes["hitter"])
     assert any("Latin-1" in note for note in report.notes)
 
 

@@ -153,8 +153,8 @@ def _direction(t, x, segment, rally, half: int, settings: TrackSettings) -> tupl
         run = np.cumsum(start) - 1
         frame = pd.DataFrame({"run": run, "t": t, "x": x})
         span = frame.groupby("run").agg(x0=("x", "min"), x1=("x", "max"))
-        brief = (span["x1"] - span["x0"]) < settings.min_run_m
-        alone = brief.to_numpy()[run]
+        short = (span["x1"] - span["x0"]) < settings.min_run_m
+        alone = short.to_numpy()[run]
         rally_runs = pd.Series(run).groupby(rally).transform("nunique").to_numpy()
         direction = np.where(alone & (rally_runs > 1), np.nan, filled)
     filled = pd.Series(direction).groupby(rally).ffill().groupby(rally).bfill().fillna(1.0).to_numpy()
