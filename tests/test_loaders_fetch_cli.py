@@ -142,6 +142,7 @@ def test_load_debug_shows_the_traceback_and_help_lists_the_options(tmp_path):
     empty.write_text("")
     with pytest.raises(LoaderError, match="empty.csv: is empty"):
         main(["load", "lyon", str(empty), "--out", str(tmp_path / "s.parquet"), "--debug"])
-    result = subprocess.run([sys.executable, "-m", "pingpong_irl.cli", "load", "--help"], capture_output=True, text=True)
+    result = subprocess.run([sys.executable, "-m", "pingpong_irl.cli", "load", "--help"],
+                            capture_output=True, text=True)
     assert result.returncode == 0
     assert all(option in result.stdout for option in ("--out", "--report", "--frame-rate", "--force", "--quiet"))
