@@ -206,3 +206,59 @@ def test_a_ball_that_never_travels_is_no_stroke(tmp_path):
     frame.to_csv(path, index=False)
     with pytest.raises(LoaderError, match="still.csv: holds no strokes"):
         load_tt3d(path)
+
+
+def _straight_track(z0: float, vz: float, tmp_path, name: str, x0: float = -1.6, vx: float = 8.0):
+    """One flight along +x from x0, under gravity only, sampled at 180 Hz until it falls below the floor."""
+    t = np.arange(0.0, 1.0, 1 / 180)
+    z = z0 + vz * t - 4.905 * t**2
+    frame = pd.DataFrame({"match_id": "m", "rally_id": name, "Timestamp": t, "X": 0.0, "Y": x0 + vx * t, "Z": z})
+    return frame[frame["Z"] > -0.76]
+
+
+@pytest.mark.parametrize(("z0", "vz", "vx", "expected"), [(0.25, 0.2, 8.0, "net"), (0.35, 0.6, 10.0, "out"),
+                                                       (-0.3, -0.5, 8.0, "out")],
+                         ids=["into-the-net", "long-over-the-net", "under-the-table"])
+def test_a_last_ball_that_misses_the_table_is_net_only_when_it_meets_the_net(tmp_path, z0, vz, vx, expected):
+    strokes, _ = _load(tmp_path, _straight_track(z0, vz, tmp_path, "r", vx=vx))
+    assert strokes["outcome"].tolist() == [expected] and strokes["bounce_x"].isna().all()
+
+
+def test_a_ball_hit_below_the_table_height_is_still_a_stroke(tmp_path):
+    t = np.arange(0.0, 0.434, 1 / 180)  # after its bounce the ball passes the end line and drops below the surface
+    incoming = pd.DataFrame({"Timestamp": t, "Y": 0.8 - 6.0 * t, "Z": 0.2 + 1.4 * t - 4.905 * t**2})
+    t0, y0, z0 = incoming.iloc[-1]
+    t_out = np.arange(1, 100) / 180
+    outgoing = pd.DataFrame({"Timestamp": t0 + t_out, "Y": y0 + 7.5 * t_out, "Z": z0 + 3.0 * t_out - 4.905 * t_out**2})
+    track = pd.concat([incoming, outgoing]).assign(match_id="m", rally_id="r", X=0.0)
+    strokes, _ = _load(tmp_path, track[track["Z"] > -0.5])
+    assert len(strokes) == 2 and strokes["hit_z"].iloc[1] < 0
+    assert strokes["hitter"].tolist() == ["player_xpos", "player_xneg"]
+
+
+SMALL_SCENARIO = {
+    "simulation": {"seed": 3, "dt": 0.0005},
+    "players": [
+        {"id": "a", "handedness": "right", "horizon": 1, "rationality": 6.0, "execution_noise": 0.05,
+         "reaction_time": 0.15, "max_lateral_speed": 3.2,
+         "weights": {"cell_long_mid": 0.3, "opp_distance": 0.6, "won": 3.0, "lost": -3.0}},
+        {"id": "b", "handedness": "left", "horizon": 1, "rationality": 6.0, "execution_noise": 0.05,
+         "reaction_time": 0.15, "max_lateral_speed": 3.2,
+         "weights": {"cell_long_bh": 0.5, "edge_side": -0.4, "won": 3.0, "lost": -3.0}},
+    ],
+    "matches": [{"players": ["a", "b"], "rallies": 40}],
+}
+
+
+@pytest.mark.slow
+def test_detector_on_the_simulators_own_tracks(tmp_path):
+    """The simulator's tracks at 180 Hz with 2 mm noise: hits ≥ 95 % precision and recall, bounces < 2 cm."""
+    sim = pytest.importorskip("pingpong_irl.sim", reason="the rally simulator is not part of this build")
+    from pingpong_irl.testing import degrade_tracks
+
+    result = sim.simulate(sim.parse_scenario(SMALL_SCENARIO), tracks=True)
+    camera = degrade_tracks(result.tracks, rate_hz=180.0, noise_m=0.002, random_state=0)
+    strokes, _ = _load(tmp_path, camera)
+    score = score_detection(strokes, result.strokes)
+    assert score["precision"] >= 0.95 and score["recall"] >= 0.95
+    assert score["bounce_error_median_m"] < 0.02

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ..table import HALF_LENGTH, HALF_WIDTH
+from ..table import BALL_RADIUS, HALF_LENGTH, HALF_WIDTH, NET_HEIGHT, NET_OVERHANG
 
 
 @dataclass(frozen=True)
@@ -136,6 +136,7 @@ def find_events(rally: np.ndarray, t: np.ndarray, pos: np.ndarray,
     used = flight >= 0
     reach = pd.Series(x[used] * table["direction"].to_numpy()[flight[used]]).groupby(flight[used]).max()
     table["reach"] = reach.reindex(np.arange(len(table))).to_numpy()
+    table["met_net"] = _met_net(pos, flight, segment, len(table))
     return table, orphan
 
 
@@ -252,9 +253,10 @@ def _hit_states(t, pos, rally, anchor, is_serve, step, settings):
     out_idx, out_ok = _window(first_out, +1, t, rally, step, settings.velocity_window_s)
     in_idx, in_ok = _window(last_in, -1, t, rally, step, settings.fit_window_s)
     in_ok &= ~is_serve[:, None]
-    # Outgoing fits stop where the ball comes down to the table.
-    low = (pos[out_idx, 2] < settings.bounce_height_m) & out_ok
-    out_ok &= ~np.maximum.accumulate(low, axis=1)
+    # Outgoing fits stop where the ball comes down to the table (a ball hit low may rise first).
+    height = np.where(out_ok, pos[out_idx, 2], -np.inf)
+    came_down = (height < settings.bounce_height_m) & (height < np.maximum.accumulate(height, axis=1) - 0.01)
+    out_ok &= ~np.maximum.accumulate(came_down & out_ok, axis=1)
     t_ref = t[first_out]
     fits_out = [_fit(t, pos[:, k], out_idx, out_ok, t_ref) for k in range(3)]
     fit_in = _fit(t, pos[:, 0], in_idx, in_ok, t_ref)
@@ -264,6 +266,25 @@ def _hit_states(t, pos, rally, anchor, is_serve, step, settings):
     state = np.column_stack([_poly(f, tau) for f in fits_out] + [_poly(f, tau, True) for f in fits_out])
     enough = out_ok.sum(axis=1) >= 3
     return t_ref + tau, state, enough
+
+
+def _met_net(pos: np.ndarray, flight: np.ndarray, segment: np.ndarray, n_flights: int) -> np.ndarray:
+    """Tell which flights reach the net's plane (x = 0) within the net: above the surface, below its top."""
+    x, y, z = pos[:, 0], pos[:, 1], pos[:, 2]
+    pair = (flight[1:] == flight[:-1]) & (flight[1:] >= 0) & (segment[1:] == segment[:-1])
+    crosses = pair & (np.sign(x[1:]) != np.sign(x[:-1]))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w = np.clip(x[:-1] / (x[:-1] - x[1:]), 0.0, 1.0)
+    z_at, y_at = z[:-1] + w * (z[1:] - z[:-1]), y[:-1] + w * (y[1:] - y[:-1])
+    touches = (flight >= 0) & (np.abs(x) < 2.5 * BALL_RADIUS)  # turned back at the net without crossing
+    low = NET_HEIGHT + BALL_RADIUS
+    inside = HALF_WIDTH + NET_OVERHANG
+    hit_crossing = crosses & (z_at < low) & (z_at > -BALL_RADIUS) & (np.abs(y_at) <= inside)
+    hit_touch = touches & (z < low) & (z > -BALL_RADIUS) & (np.abs(y) <= inside)
+    met = np.zeros(n_flights, dtype=bool)
+    met[np.unique(flight[1:][hit_crossing])] = True
+    met[np.unique(flight[hit_touch])] = True
+    return met
 
 
 def _bounces(t, pos, rally, segment, step, settings) -> pd.DataFrame:

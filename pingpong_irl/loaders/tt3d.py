@@ -39,8 +39,8 @@ MAX_BALL_SPEED = 40.0
 """Fastest plausible ball [m/s] (the fastest recorded smashes are about 30 m/s); faster is a fit error."""
 RALLY_END_RULE = (
     "rally ends derived from the track: a last ball that bounced on the receiver's half is a 'winner' "
-    "(the track shows no return), one that turned back at the net or never passed it is 'net', "
-    "any other is 'out'")
+    "(the track shows no return), one that reached the net's plane below its top, turned back there or "
+    "never passed it is 'net', any other is 'out'")
 
 
 def load_tt3d(paths: str | os.PathLike | list, *, gap_s: float = DEFAULT_GAP_S,
@@ -221,7 +221,7 @@ def _strokes(events: pd.DataFrame, keys, samples: pd.DataFrame, players, notes: 
     receiver = np.where(forward, players[1], players[0])
     last = np.r_[codes[1:] != codes[:-1], True]
     landed = events["bounce_x"].notna().to_numpy()
-    at_net = events["ended_at_net"].to_numpy() | (events["reach"].to_numpy() < 0.1)
+    at_net = events["ended_at_net"].to_numpy() | events["met_net"].to_numpy() | (events["reach"].to_numpy() < 0.1)
     outcome = np.where(~last, "in", np.where(landed, "winner", np.where(at_net, "net", "out")))
     cut = int(events["cut_short"].to_numpy()[last].sum())
     if cut:
