@@ -34,7 +34,7 @@ def test_palsim_rally_gives_hitters_techniques_cells_and_the_end(tmp_path):
     assert strokes["hitter"].tolist() == ["W", "X", "W"] and strokes["receiver"].tolist() == ["X", "W", "X"]
     assert strokes["technique"].tolist() == ["Pendulum", "Topspin", "Block"]
     assert strokes["bounce_cell"].astype(str).tolist()[:2] == ["short_bh", "long_fh"]
-    assert strokes["outcome"].tolist() == ["in", "in", "out"] and set(strokes["rally_winner"]) == {"X"}
+    assert strokes["outcome"].tolist() == ["in", "winner", "out"] and set(strokes["rally_winner"]) == {"X"}
     assert strokes["rally_id"].iloc[0] == "G1_R3" and report.rows_read == 3
 
 
@@ -89,7 +89,7 @@ def test_openttgames_segments_rallies_and_derives_outcomes(tmp_path):
     strokes, report = load_openttgames(ottg_file(tmp_path, EVENTS))
     rallies = strokes.groupby("rally_id", sort=False)
     assert rallies["outcome"].apply(list).to_dict() == {
-        "100": ["in", "in", "winner"], "300": ["net"], "500": ["in", "out"]}
+        "100": ["in", "in", "winner"], "300": ["net"], "500": ["winner", "out"]}
     assert rallies["rally_winner"].first().str.split("/").str[1].to_dict() == {
         "100": "right", "300": "right", "500": "right"}
     assert strokes["technique"].iloc[:3].tolist() == ["forehand serve", "backhand push", "forehand loop"]

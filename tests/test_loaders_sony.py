@@ -56,7 +56,7 @@ def test_rally_ends_follow_the_documented_rule(small_csv):
     strokes, _ = load_sony_ace(small_csv)
     by_rally = strokes.groupby("rally_id")
     assert by_rally["outcome"].apply(list).to_dict() == {
-        "game_0/rally_0": ["in", "winner"], "game_0/rally_1": ["in", "net"], "game_0/rally_2": ["out"]}
+        "game_0/rally_0": ["in", "winner"], "game_0/rally_1": ["winner", "net"], "game_0/rally_2": ["out"]}
     assert by_rally["rally_winner"].first().to_dict() == {
         "game_0/rally_0": "robot", "game_0/rally_1": "robot", "game_0/rally_2": "robot"}
     assert strokes["net_cord"].tolist() == [False, False, False, True, False]

@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..errors import LoaderError, StrokeTableError
 from ..features import compute_features
-from ..strokes import validate_strokes
+from ..strokes import credit_forced_errors, validate_strokes
 
 
 @dataclass(frozen=True)
@@ -121,6 +121,10 @@ def finish(frame: pd.DataFrame, *, source: str, files: Sequence[str], rows_read:
         "i": frame["stroke_index"].to_numpy(),
     })
     frame = frame.iloc[order.sort_values(["m", "r", "i"], kind="stable").index].reset_index(drop=True)
+    frame, credited = credit_forced_errors(frame)
+    if credited:
+        notes = (*notes, f"{credited} strokes whose return failed (net/out) are 'winner' strokes: the receiver "
+                         f"did not return a good ball")
     try:
         strokes = validate_strokes(frame, where)
     except StrokeTableError as exc:  # a loader bug or a source contradiction: still one sentence

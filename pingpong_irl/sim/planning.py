@@ -39,14 +39,16 @@ HIGH_BALL = 0.3
 """Height [m] above the table from which a ball can be hit down hard without extra risk."""
 SIGMA_POINTS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 """Directions of the four sigma points of a round Gaussian target error (scaled by √2 σ)."""
-RETURN_SPREAD = 0.6
-RETURN_FAILURE = 0.06
+RETURN_SPREAD = 0.75
+RETURN_FAILURE = 0.09
 """Share of returns a comfortable receiver with 5 cm execution noise puts into the net or out."""
 RECOVERY_TIME = 0.7
 """Seconds [s] the planner expects a player to need to walk back home after a shot."""
 """Lateral distance [m] to either side of the middle at which the planner expects returns."""
 ELBOW_OFFSET = 0.2
 """Lateral distance [m] from a player's body to its playing elbow, toward the forehand."""
+MODEL_ERROR = 0.03
+"""Std [m] of where the physics lands a ball aimed without error, as the planner sees it."""
 NET_MARGIN = 0.02
 """Scale [m] of the planner's doubt about a trajectory that clears the net by little."""
 
@@ -84,7 +86,8 @@ class Outlook:
     """What the hitter expects of each candidate shot."""
 
     features: dict[str, np.ndarray]
-    """Expected features (placement × P(in), ``won`` = P(winner), ``lost`` = P(own error))."""
+    """Expected features (placement × P(in), ``won`` = P(the receiver does not return a good ball), ``lost`` =
+    P(own error))."""
     gain: np.ndarray
     """w · expected features: the shot's expected reward."""
     kept: np.ndarray
@@ -244,8 +247,9 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
                "receiver_elbow_y": receiver_y + receiver.forehand * 0.2}
     planned = shot_features(columns, np.zeros(tx.shape, dtype=np.int8), receiver.forehand)
 
-    # Own error: the target error spills over a line or into the net.
-    sigma = error_std(hitter, shots.speed, comfort, hit_z)
+    # Own error: the target error (and the flight model's own small error) spills over a
+    # line or into the net.
+    sigma = np.hypot(error_std(hitter, shots.speed, comfort, hit_z), MODEL_ERROR)
     p_in = ((ndtr((HALF_LENGTH - tx) / sigma) - ndtr(-tx / sigma))
             * (ndtr((HALF_WIDTH - ty) / sigma) - ndtr((-HALF_WIDTH - ty) / sigma))
             * ndtr(shots.net_clearance / NET_MARGIN))
@@ -273,7 +277,8 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
 
     expected = {name: planned[name] * (1.0 if name in ACTION_FEATURES else p_in) for name in FEATURE_NAMES
                 if name not in ("won", "lost")}
-    expected["won"] = p_win
+    forced = reached * fails  # the receiver gets there but its return fails: a winner too
+    expected["won"] = p_win + forced
     expected["lost"] = 1.0 - p_in
     weights = hitter.weights
     kept = sum(weights.get(name, 0.0) * np.nan_to_num(planned[name]) for name in expected
@@ -281,9 +286,10 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
     action = sum(weights.get(name, 0.0) * planned[name] for name in ACTION_FEATURES)
     gain = sum(weights.get(name, 0.0) * np.nan_to_num(value) for name, value in expected.items())
     w_won, w_lost = weights.get("won", 0.0), weights.get("lost", 0.0)
-    ending = ((1.0 - p_in) * (action + w_lost) + p_win * (kept + w_won) + reached * fails * kept)
-    nxt = _next_situation(hitter, receiver, reception, ball, hit_y, comfort, shots.flight_time + ball.after)
-    return Outlook(expected, gain, kept, ending, p_continue, nxt)
+    ending = (1.0 - p_in) * (action + w_lost) + (p_win + forced) * (kept + w_won)
+    nxt, reaches_return = _next_situation(hitter, receiver, reception, ball, hit_y, comfort,
+                                          shots.flight_time + ball.after)
+    return Outlook(expected, gain, kept, ending, p_continue * reaches_return, nxt)
 
 
 def choose_shot(situation: Situation, hitter: PlayerProfile, receiver: PlayerProfile,
@@ -363,7 +369,8 @@ def _draw(situation: Situation, shots: Shots, values: np.ndarray, outlook: Outlo
 
 
 def _next_situation(hitter: PlayerProfile, receiver: PlayerProfile, reception, ball: BallAtLine,
-                    hit_y: np.ndarray, comfort: np.ndarray, time_to_ball: np.ndarray) -> Situation:
+                    hit_y: np.ndarray, comfort: np.ndarray, time_to_ball: np.ndarray
+                    ) -> tuple[Situation, np.ndarray]:
     """Predict the hitter's next own shot: the receiver's return is slower the less comfortable it was.
 
     The planner expects a return at half the receiver's speed range for its comfort
@@ -395,4 +402,5 @@ def _next_situation(hitter: PlayerProfile, receiver: PlayerProfile, reception, b
     receiver_vy = np.clip((receiver_home - reception.body_y) / RECOVERY_TIME, -receiver.max_lateral_speed,
                           receiver.max_lateral_speed) * (share < 1.0)
     # Back to the hitter's frame (turn the receiver's frame by 180°).
-    return Situation(-meet.x, -meet.y, meet.z, hitter_meets.comfort.mean(axis=-1), receiver_y, receiver_vy)
+    situation = Situation(-meet.x, -meet.y, meet.z, hitter_meets.comfort.mean(axis=-1), receiver_y, receiver_vy)
+    return situation, hitter_meets.reach_probability.mean(axis=-1)

@@ -4,7 +4,8 @@ Positions here are in the project frame; each decision is taken in the hitter's 
 (``side`` = +1 for a hitter at x < 0, −1 at x > 0: multiply x and y by it). A rally ends
 when a ball fails (``net``/``out``: no legal bounce on the receiver's half) or when the
 receiver cannot get to it (``winner``); a receiver who gets to the ball returns it, and a
-bad return is that return's own failure.
+bad return is that return's own failure (``net``/``out``) and makes the ball it failed to
+return a ``winner``.
 """
 
 from __future__ import annotations
@@ -104,6 +105,8 @@ def play_rally(server: PlayerProfile, receiver: PlayerProfile, server_end: float
         bounce = _legal_bounce(flight, side, serve=index == 0)
         if bounce is None:
             row.update(outcome="net" if any(c.kind == "net" for c in flight.contacts) else "out")
+            if rows:  # a failed return: the ball it failed to return won the rally
+                rows[-1]["outcome"] = "winner"
             rows.append(row)
             break
         row.update(bounce_x=bounce.x, bounce_y=bounce.y, t_bounce=bounce.t)

@@ -15,9 +15,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..loaders.tt3d import DEFAULT_PLAYERS
 from ..ballistics import TABLE_FRICTION, TABLE_RESTITUTION, integrate, topspin_vector
-from ..strokes import validate_strokes
+from ..loaders.tt3d import DEFAULT_PLAYERS
+from ..strokes import credit_forced_errors, validate_strokes
 from ..table import BALL_RADIUS, HALF_LENGTH, HALF_WIDTH, NET_HEIGHT
 
 TRACK_COLUMNS = ("match_id", "rally_id", "Timestamp", "X", "Y", "Z")
@@ -75,6 +75,7 @@ def synthetic_tracks(n_rallies: int = 20, *, rate_hz: float = 180.0, noise_m: fl
     frame.insert(0, "match_id", match_id)
     frame["source"] = "synthetic-tracks"
     frame = frame.sort_values(["rally_id", "stroke_index"]).reset_index(drop=True)
+    frame, _ = credit_forced_errors(frame)
     samples = [pd.DataFrame(np.concatenate(d), columns=["Timestamp", "x", "y", "z"]).assign(rally_id=f"r{r:03d}")
                for r, d in enumerate(dense)]
     tracks = pd.concat(samples, ignore_index=True)
