@@ -95,8 +95,8 @@ class Outlook:
     ending: np.ndarray
     """Expected reward of the shot over the outcomes that end the rally, times their probability."""
     p_continue: np.ndarray
-    next: Situation
-    """The hitter's predicted situation at its next own shot."""
+    next: Situation | None
+    """The hitter's predicted situation at its next own shot (None when not looked ahead)."""
 
 
 @dataclass(frozen=True)
@@ -234,8 +234,9 @@ def shots_to(situation: Situation, target_x: np.ndarray, target_y: np.ndarray, s
                  flight.landing_velocity, flight.net_clearance, feasible)
 
 
-def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: PlayerProfile) -> Outlook:
-    """Give the expected features, reward and next situation of every candidate shot."""
+def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: PlayerProfile,
+           look_ahead: bool = True) -> Outlook:
+    """Give the expected features, reward and (with ``look_ahead``) next situation of every candidate shot."""
     sx = lambda a: np.asarray(a)[..., None]  # noqa: E731  (situation fields against candidates)
     hit_x, hit_y, hit_z = sx(situation.hit_x), sx(situation.hit_y), sx(situation.hit_z)
     receiver_y, receiver_vy, comfort = sx(situation.receiver_y), sx(situation.receiver_vy), sx(situation.comfort)
@@ -281,12 +282,15 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
     expected["won"] = p_win + forced
     expected["lost"] = 1.0 - p_in
     weights = hitter.weights
-    kept = sum(weights.get(name, 0.0) * np.nan_to_num(planned[name]) for name in expected
-               if name not in ("won", "lost"))
-    action = sum(weights.get(name, 0.0) * planned[name] for name in ACTION_FEATURES)
-    gain = sum(weights.get(name, 0.0) * np.nan_to_num(value) for name, value in expected.items())
+    weighed = [name for name in expected if weights.get(name, 0.0) != 0.0]
+    kept = sum((weights[name] * np.nan_to_num(planned[name]) for name in weighed if name not in ("won", "lost")),
+               np.zeros(tx.shape))
+    action = sum((weights[name] * planned[name] for name in weighed if name in ACTION_FEATURES), np.zeros(tx.shape))
+    gain = sum((weights[name] * np.nan_to_num(expected[name]) for name in weighed), np.zeros(tx.shape))
     w_won, w_lost = weights.get("won", 0.0), weights.get("lost", 0.0)
     ending = (1.0 - p_in) * (action + w_lost) + (p_win + forced) * (kept + w_won)
+    if not look_ahead:
+        return Outlook(expected, gain, kept, ending, p_continue, None)
     nxt, reaches_return = _next_situation(hitter, receiver, reception, ball, hit_y, comfort,
                                           shots.flight_time + ball.after)
     return Outlook(expected, gain, kept, ending, p_continue * reaches_return, nxt)
@@ -313,7 +317,7 @@ def window_values(situation: Situation, shots: Shots, hitter: PlayerProfile, rec
     of the window is worth (S + E[w·f])/H; "max" is the softmax expectation of the player's
     own later choice.
     """
-    outlook = assess(situation, shots, hitter, receiver)
+    outlook = assess(situation, shots, hitter, receiver, look_ahead=hitter.horizon > 1)
     return _value(outlook, np.zeros(shots.speed.shape), 1, hitter, receiver, rng, n_lookahead), outlook
 
 
@@ -327,7 +331,7 @@ def _value(outlook: Outlook, earlier: np.ndarray, level: int, hitter: PlayerProf
     nxt = outlook.next
     tx, ty, speed = lookahead_targets(hitter, (*outlook.gain.shape, count), nxt.comfort)
     shots = shots_to(nxt, tx, ty, speed, hitter)
-    later = assess(nxt, shots, hitter, receiver)
+    later = assess(nxt, shots, hitter, receiver, look_ahead=level + 1 < horizon)
     carried = earlier + outlook.kept
     later_values = _value(later, carried[..., None], level + 1, hitter, receiver, rng, n_lookahead)
     expected = _softmax_expectation(np.where(shots.feasible, later_values, -np.inf), hitter.rationality)

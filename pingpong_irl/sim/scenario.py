@@ -38,7 +38,7 @@ class SimulationSettings:
     """Physics step near the table and net [s] (DESIGN §7: at most 1/2000 s)."""
     n_candidates: int = 32
     """Candidate shots a player scores for the shot it plays."""
-    n_lookahead: tuple[int, ...] = (8, 6, 4, 4)
+    n_lookahead: tuple[int, ...] = (6, 4, 3, 3)
     """Candidates per later own shot when planning ahead (2nd, 3rd, … shot)."""
     max_strokes: int = 120
     """A rally still going after this many strokes ends with the last ball played out."""
