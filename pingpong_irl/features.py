@@ -236,6 +236,15 @@ def shot_features(columns: Mapping[str, np.ndarray], outcome: np.ndarray, foreha
     return values
 
 
+def receiver_forehand(strokes: pd.DataFrame, default_handedness: str = "right") -> np.ndarray:
+    """Give +1 where the receiver's forehand is at +y of the hitter's frame (right-handed), else −1.
+
+    The ``forehand`` argument of :func:`shot_features` for a validated stroke table;
+    a missing handedness counts as ``default_handedness``.
+    """
+    return _forehand_direction(strokes, default_handedness, [])
+
+
 def feature_table(features: list[str] | tuple[str, ...] | None = None) -> pd.DataFrame:
     """Give the metadata of the documented features (symbol, unit, description) as a table."""
     names = FEATURE_NAMES if features is None else tuple(features)

@@ -1,5 +1,21 @@
-"""Model-free inverse reinforcement learning: horizon windows and the estimators."""
+"""Model-free inverse reinforcement learning: horizon windows, states and the estimators.
 
-from .windows import check_horizon, window_means, window_members, window_table
+:class:`MaxMarginGameIRL` (MMG), :class:`MaxMarginStateIRL` (MMS) and
+:class:`RelativeEntropyIRL` (RE) learn a reward linear in the documented features from
+a stroke table; :func:`reward_cosine` measures how close a learned reward is to a known one.
+"""
 
-__all__ = ["check_horizon", "window_means", "window_members", "window_table"]
+from .alternatives import PROPOSAL_PERCENTILES, ActionProposal
+from .base import FeatureScale, FitWarning, IRLResult, centre_cells, reward_cosine
+from .max_margin import MaxMarginGameIRL, MaxMarginStateIRL
+from .relative_entropy import RelativeEntropyIRL, hoeffding_epsilon
+from .states import STATE_COLUMNS, StrokeStates, stroke_states
+from .windows import check_horizon, rally_neighbours, window_means, window_members, window_table
+
+__all__ = [
+    "MaxMarginGameIRL", "MaxMarginStateIRL", "RelativeEntropyIRL", "IRLResult", "FitWarning",
+    "FeatureScale", "reward_cosine", "centre_cells", "hoeffding_epsilon",
+    "ActionProposal", "PROPOSAL_PERCENTILES",
+    "STATE_COLUMNS", "StrokeStates", "stroke_states",
+    "check_horizon", "rally_neighbours", "window_means", "window_members", "window_table",
+]

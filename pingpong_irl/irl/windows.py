@@ -25,26 +25,45 @@ def window_members(strokes: pd.DataFrame, horizon: int) -> np.ndarray:
     horizon = check_horizon(horizon)
     n = len(strokes)
     members = np.full((n, horizon), -1, dtype=np.int64)
-    if n == 0:
+    members[:, 0] = np.arange(n)
+    if n == 0 or horizon == 1:
         return members
+    later = rally_neighbours(strokes, tuple(range(2, 2 * horizon, 2)))
+    hitter = pd.factorize(strokes["hitter"])[0]
+    alive = np.ones(n, dtype=bool)
+    for i in range(1, horizon):  # a loop over the horizon, not over strokes
+        row = later[:, i - 1]
+        alive &= (row >= 0) & (hitter[np.maximum(row, 0)] == hitter)
+        members[alive, i] = row[alive]
+    return members
+
+
+def rally_neighbours(strokes: pd.DataFrame, offsets: tuple[int, ...]) -> np.ndarray:
+    """Give an (n, len(offsets)) array of the rows of strokes t+offset in each stroke's rally, −1 if absent.
+
+    Stroke t+offset is the stroke of the same match and rally whose ``stroke_index`` is
+    the stroke's own plus ``offset`` (negative offsets look back: −1 is the previous stroke).
+    """
+    n = len(strokes)
+    offsets = tuple(int(k) for k in offsets)
+    found_rows = np.full((n, len(offsets)), -1, dtype=np.int64)
+    if n == 0 or not offsets:
+        return found_rows
     match = pd.factorize(strokes["match_id"])[0].astype(np.int64)
     rally = pd.factorize(strokes["rally_id"])[0].astype(np.int64)
     key = match * (int(rally.max()) + 1) + rally
     index = strokes["stroke_index"].to_numpy(dtype=np.int64)
-    hitter = pd.factorize(strokes["hitter"])[0]
-    # One sortable number per stroke, (rally, stroke_index); stroke t+2i is found by search.
-    code = key * (int(index.max()) + 2 * horizon + 1) + index
+    # One sortable number per stroke, (rally, stroke_index), spaced so no offset reaches another rally.
+    span = int(index.max()) + max(abs(k) for k in offsets) + 1
+    code = key * span + index
     order = np.argsort(code, kind="stable")
     code_sorted = code[order]
-    members[:, 0] = np.arange(n)
-    alive = np.ones(n, dtype=bool)
-    for i in range(1, horizon):  # a loop over the horizon, not over strokes
-        target = code + 2 * i
+    for j, offset in enumerate(offsets):  # a loop over offsets, not over strokes
+        target = code + offset
         found = np.minimum(np.searchsorted(code_sorted, target), n - 1)
-        row = order[found]
-        alive &= (code_sorted[found] == target) & (hitter[row] == hitter)
-        members[alive, i] = row[alive]
-    return members
+        hit = code_sorted[found] == target
+        found_rows[hit, j] = order[found[hit]]
+    return found_rows
 
 
 def window_means(values: np.ndarray, members: np.ndarray) -> np.ndarray:

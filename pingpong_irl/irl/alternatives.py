@@ -1,0 +1,259 @@
+"""Sampled alternatives for relative-entropy IRL: the action proposal and what follows a shot.
+
+At every expert stroke, K alternative shots are drawn from a stated proposal over the
+action space, in the hitter's frame (DESIGN §5):
+
+* bounce point uniform on the receiver's half, [0, L] × [−W, W];
+* speed uniform over ``speed_range`` [m/s];
+* ``elevation="uniform"``: elevation uniform over ``elevation_range`` [rad], the lateral
+  direction pointing from the hit position to the bounce point (the velocity need not
+  reach that bounce: the features are computed from the drawn numbers);
+* ``elevation="ballistic"``: the elevation (and exact direction) that lands the ball at
+  the bounce point at that speed and topspin through the flight model with drag and
+  Magnus lift (:func:`pingpong_irl.ballistics.launch`); draws that cannot reach the
+  target or would hit the net are drawn again, so the proposal is uniform over the
+  (bounce, speed) pairs of flat shots that clear the net.
+
+Ranges default to the 1st–99th percentiles of the fitted strokes' speeds and
+elevations (:data:`PROPOSAL_PERCENTILES`). The alternatives keep the observed stroke's
+hit position and receiver, and their features come from
+:func:`pingpong_irl.features.shot_features` as balls that land (outcome ``in``).
+
+What an alternative leads to is not observed: whether it fails or wins and, for H > 1,
+the later strokes of its window are estimated by k-NN regression
+(:class:`~sklearn.neighbors.KNeighborsRegressor`) of the observed strokes' own outcomes
+and continuations on standardised (state, action) over every recorded stroke of the
+fit. The action is the launch, (speed, lateral angle, elevation) in the hitter's frame:
+the bounce is an outcome of the launch, and a shot that failed has none. An
+alternative's ``won`` and ``lost`` are the estimated probabilities, its placement
+features (cells, edges, opponent, elbow) those of a ball landing at the drawn bounce
+weighted by the estimated probability that it does not fail (a failed ball has no
+placement), so that the nine cells and ``lost`` still sum to 1 on every candidate. Its
+window value is then (f + Σ̂ later) / (1 + n̂ later), the window average of DESIGN §4.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pandas as pd
+from sklearn.neighbors import KNeighborsRegressor
+
+from ..errors import FitError
+from ..features import FEATURES, OUTCOME_CODES, receiver_forehand, shot_features
+from ..table import HALF_LENGTH, HALF_WIDTH, hitter_side_sign
+from .states import StateScale, stroke_states
+
+PROPOSAL_PERCENTILES = (1.0, 99.0)
+"""Percentiles of the fitted strokes' speeds and elevations that bound the default proposal."""
+BALLISTIC_REDRAWS = 30
+"""Rounds of redrawing infeasible ballistic shots before the rest are left out of their candidate set."""
+ACTION_COLUMNS = ("speed", "angle_lateral", "angle_elevation")
+"""The action a shot's outcome and continuation are regressed on: its launch, in the hitter's frame."""
+_TOPSPIN_LIMITS = (-200.0, 300.0)  # the launch table's range [rad/s]
+
+
+@dataclass(frozen=True)
+class ActionProposal:
+    """The stated distribution the alternative shots are drawn from (see the module docstring)."""
+
+    speed_range: tuple[float, float]
+    elevation_range: tuple[float, float]
+    elevation: str = "uniform"
+    topspin: float | None = None
+    """Ballistic topspin [rad/s]; None: each observed stroke's own (0 where spin is not recorded)."""
+
+    def __post_init__(self):
+        if self.elevation not in ("uniform", "ballistic"):
+            raise FitError(f"elevation: expected 'uniform' or 'ballistic', got {self.elevation!r}.")
+        low, high = self.speed_range
+        if not (np.isfinite(low) and np.isfinite(high) and 0 < low <= high):
+            raise FitError(f"speed_range: expected 0 < low ≤ high in m/s, got {self.speed_range!r}.")
+        low, high = self.elevation_range
+        if not (np.isfinite(low) and np.isfinite(high) and -np.pi / 2 < low <= high < np.pi / 2):
+            raise FitError(f"elevation_range: expected −π/2 < low ≤ high < π/2 in rad, got {self.elevation_range!r}.")
+
+    def to_dict(self) -> dict:
+        """Give the proposal as plain data, with the bounce region stated."""
+        return {**asdict(self), "bounce_x_range": [0.0, HALF_LENGTH], "bounce_y_range": [-HALF_WIDTH, HALF_WIDTH]}
+
+    def sample(self, hit: np.ndarray, topspin: np.ndarray, k: int, rng: np.random.Generator) -> Shots:
+        """Draw ``k`` shots at each of n hits ((n, 3), hitter's frame); give them in the hitter's frame."""
+        n = len(hit)
+        bx, by = rng.uniform(0.0, HALF_LENGTH, (n, k)), rng.uniform(-HALF_WIDTH, HALF_WIDTH, (n, k))
+        speed = rng.uniform(*self.speed_range, (n, k))
+        if self.elevation == "uniform":
+            elevation = rng.uniform(*self.elevation_range, (n, k))
+            run_x, run_y = bx - hit[:, :1], by - hit[:, 1:2]
+            norm = np.hypot(run_x, run_y)
+            norm = np.where(norm > 0, norm, 1.0)
+            flat = speed * np.cos(elevation)
+            v = np.stack([flat * run_x / norm, flat * run_y / norm, speed * np.sin(elevation)], axis=-1)
+            return Shots(np.maximum(bx, 1e-9), by, v, np.ones((n, k), dtype=bool))
+        spin = np.broadcast_to(np.clip(topspin, *_TOPSPIN_LIMITS)[:, None], (n, k))
+        hits = np.broadcast_to(hit[:, None, :], (n, k, 3))
+        v = np.full((n, k, 3), np.nan)
+        todo = np.ones((n, k), dtype=bool)
+        for _ in range(BALLISTIC_REDRAWS):  # rounds of redrawing, each vectorised over the shots left
+            rows = np.nonzero(todo)
+            shot = _ballistic(hits[rows], np.stack([bx[rows], by[rows]], -1), speed[rows], spin[rows])
+            done = np.isfinite(shot).all(axis=-1)
+            v[rows[0][done], rows[1][done]] = shot[done]
+            todo[rows[0][done], rows[1][done]] = False
+            if not todo.any():
+                break
+            m = int(todo.sum())
+            bx[todo], by[todo] = rng.uniform(0.0, HALF_LENGTH, m), rng.uniform(-HALF_WIDTH, HALF_WIDTH, m)
+            speed[todo] = rng.uniform(*self.speed_range, m)
+        return Shots(np.maximum(bx, 1e-9), by, np.nan_to_num(v), ~todo)
+
+
+@dataclass(frozen=True)
+class Shots:
+    """Drawn shots in the hitter's frame: bounce (n, k), launch velocity (n, k, 3), which are usable."""
+
+    bounce_x: np.ndarray
+    bounce_y: np.ndarray
+    velocity: np.ndarray
+    valid: np.ndarray
+
+    def actions(self) -> np.ndarray:
+        """Give the (n, k, 3) actions (speed, lateral angle, elevation) of the shots."""
+        return launch_actions(self.velocity)
+
+
+def proposal_for(strokes: pd.DataFrame, rows: np.ndarray, elevation: str = "uniform", speed_range=None,
+                 elevation_range=None, topspin=None) -> ActionProposal:
+    """Give the proposal with the ranges not given taken from the strokes on ``rows`` (1st–99th percentiles)."""
+    v = strokes[["vx", "vy", "vz"]].to_numpy(dtype=float)[rows]
+    speed = np.linalg.norm(v, axis=1)
+    angle = np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1]))
+    ok = np.isfinite(speed) & (speed > 0)
+    if not ok.any():
+        raise FitError("strokes: no stroke with a launch velocity; expected vx, vy, vz to set the proposal.")
+    if speed_range is None:
+        speed_range = tuple(float(x) for x in np.percentile(speed[ok], PROPOSAL_PERCENTILES))
+    if elevation_range is None:
+        elevation_range = tuple(float(x) for x in np.percentile(angle[ok], PROPOSAL_PERCENTILES))
+    return ActionProposal(tuple(map(float, speed_range)), tuple(map(float, elevation_range)), elevation,
+                          None if topspin is None else float(topspin))
+
+
+class AlternativeSampler:
+    """Draws alternative shots at strokes' states and estimates their window features (raw units).
+
+    ``fit`` trains the k-NN regression of outcomes and continuations on the recorded
+    strokes; ``windows`` gives the (n, K, d) window features of K alternatives at each
+    requested stroke and which of them are usable.
+    """
+
+    def __init__(self, proposal: ActionProposal, names, horizon: int, n_alternatives: int, k_neighbors: int):
+        self.proposal = proposal
+        self.names = tuple(names)
+        self.horizon = int(horizon)
+        self.n_alternatives = int(n_alternatives)
+        self.k_neighbors = int(k_neighbors)
+
+    def fit(self, strokes: pd.DataFrame, values: np.ndarray, members: np.ndarray, rows: np.ndarray):
+        """Train on the strokes on ``rows`` (their features ``values`` and windows ``members``); give self."""
+        self._later = self.horizon > 1
+        states = stroke_states(strokes)
+        self.state_columns = states.columns
+        self.state_scale = states.scale(rows)
+        actions = observed_actions(strokes)[rows]
+        self.action_scale = StateScale.of(actions, ACTION_COLUMNS)
+        inputs = np.hstack([self.state_scale.transform(states.values.to_numpy(dtype=float)[rows]),
+                            self.action_scale.transform(actions)])
+        outcomes = strokes["outcome"].cat.codes.to_numpy()[rows]
+        targets = np.column_stack([outcomes == OUTCOME_CODES["winner"], outcomes >= OUTCOME_CODES["net"]])
+        if self._later:
+            targets = np.hstack([targets, _later_sums(values, members, rows)])
+        k = min(self.k_neighbors, len(rows))
+        self._regressor = KNeighborsRegressor(n_neighbors=k).fit(inputs, targets.astype(float))
+        return self
+
+    def windows(self, strokes: pd.DataFrame, rows: np.ndarray, rng: np.random.Generator
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """Give (n, K, d) alternative window features at the strokes on ``rows`` and the (n, K) usable mask."""
+        columns = {c: strokes[c].to_numpy(dtype=float, na_value=np.nan)[rows] if c in strokes.columns
+                   else np.full(len(rows), np.nan) for c in _STROKE_COLUMNS}
+        sign = hitter_side_sign(columns["hit_x"], columns["vx"])
+        hit = np.stack([sign * columns["hit_x"], sign * columns["hit_y"], columns["hit_z"]], axis=-1)
+        shots = self.proposal.sample(hit, self._topspin(columns), self.n_alternatives, rng)
+        s = sign[:, None]
+        alt = {**{c: columns[c][:, None] for c in _STROKE_COLUMNS}, "vx": s * shots.velocity[..., 0],
+               "vy": s * shots.velocity[..., 1], "vz": shots.velocity[..., 2], "bounce_x": s * shots.bounce_x,
+               "bounce_y": s * shots.bounce_y}
+        forehand = receiver_forehand(strokes)[rows][:, None]
+        features = shot_features(alt, np.zeros(shots.bounce_x.shape, dtype=np.int64), forehand)
+        states = stroke_states(strokes).values.reindex(columns=list(self.state_columns)).to_numpy(dtype=float)
+        z_state = self.state_scale.transform(states[rows])
+        n, k = shots.valid.shape
+        a = len(ACTION_COLUMNS)
+        z_action = self.action_scale.transform(np.nan_to_num(shots.actions()).reshape(n * k, a)).reshape(n, k, a)
+        inputs = np.concatenate([np.broadcast_to(z_state[:, None, :], (n, k, z_state.shape[1])), z_action], -1)
+        predicted = self._regressor.predict(inputs.reshape(n * k, -1)).reshape(n, k, -1)
+        won, lost = predicted[..., 0], predicted[..., 1]
+        landed = 1.0 - lost
+        own = np.stack([features[name] * landed if FEATURES[name].needs_landing else
+                        won if name == "won" else lost if name == "lost" else features[name]
+                        for name in self.names], axis=-1)
+        if not self._later:
+            return own, shots.valid
+        later_sum, later_count = predicted[..., 2:-1], predicted[..., -1:]
+        return (own + later_sum) / (1.0 + later_count), shots.valid
+
+    def describe(self) -> dict:
+        """Give the proposal and the regression's settings as plain data."""
+        return {"proposal": self.proposal.to_dict(), "n_alternatives": self.n_alternatives,
+                "k_neighbors": self.k_neighbors, "action_columns": list(ACTION_COLUMNS),
+                "regressed": ["won", "lost"] + (["later window strokes"] if self._later else []),
+                "state_columns": list(self.state_columns)}
+
+    def _topspin(self, columns: dict) -> np.ndarray:
+        n = len(columns["vx"])
+        if self.proposal.topspin is not None:
+            return np.full(n, self.proposal.topspin)
+        vx, vy = columns["vx"], columns["vy"]
+        norm = np.where(np.hypot(vx, vy) > 0, np.hypot(vx, vy), 1.0)
+        spin = -vy / norm * columns["spin_x"] + vx / norm * columns["spin_y"]
+        return np.where(np.isfinite(spin), spin, 0.0)
+
+
+def observed_actions(strokes: pd.DataFrame) -> np.ndarray:
+    """Give the (n, 3) actions (speed, lateral angle, elevation) of recorded strokes, hitter's frame."""
+    v = strokes[["vx", "vy", "vz"]].to_numpy(dtype=float)
+    sign = hitter_side_sign(strokes["hit_x"].to_numpy(dtype=float), v[:, 0])
+    return launch_actions(v * np.stack([sign, sign, np.ones_like(sign)], axis=-1))
+
+
+def launch_actions(velocity: np.ndarray) -> np.ndarray:
+    """Give (speed, lateral angle from +x, elevation) of launch velocities (..., 3) in the hitter's frame."""
+    v = np.asarray(velocity, dtype=float)
+    flat = np.hypot(v[..., 0], v[..., 1])
+    return np.stack([np.sqrt(flat * flat + v[..., 2] ** 2), np.arctan2(v[..., 1], v[..., 0]),
+                     np.arctan2(v[..., 2], flat)], axis=-1)
+
+
+def _later_sums(values: np.ndarray, members: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Give, per stroke on ``rows``, the summed features of its later window strokes and how many there are."""
+    later = members[rows, 1:]
+    present = later >= 0
+    total = np.zeros((len(rows), values.shape[1]))
+    for i in range(later.shape[1]):  # a loop over the horizon, not over strokes
+        total[present[:, i]] += values[later[present[:, i], i]]
+    return np.hstack([total, present.sum(axis=1, keepdims=True).astype(float)])
+
+
+_STROKE_COLUMNS = ("hit_x", "hit_y", "hit_z", "vx", "vy", "spin_x", "spin_y", "receiver_x", "receiver_y",
+                   "receiver_vy", "receiver_elbow_y")
+
+
+def _ballistic(hit: np.ndarray, bounce: np.ndarray, speed: np.ndarray, topspin: np.ndarray) -> np.ndarray:
+    """Give launch velocities (m, 3) that land at ``bounce`` and clear the net; NaN where none does."""
+    from ..ballistics import launch
+
+    shot = launch(hit, bounce, speed, topspin)
+    ok = shot.feasible & (shot.net_clearance > 0)
+    return np.where(ok[:, None], shot.velocity, np.nan)

@@ -1,0 +1,472 @@
+"""Shared machinery of the IRL estimators: features, scale, weights, results, the fit flow.
+
+Every estimator follows scikit-learn's rules (parameters stored in ``__init__``, ``fit``
+returns ``self``, fitted attributes end in ``_``) and works in three steps: the stroke
+table is turned into arrays (:func:`prepare_strokes`: documented features, horizon
+windows, expert and baseline rows), the arrays are standardised (:class:`FeatureScale`,
+on the data fitted on) and a method-specific problem is solved; the solution is
+reported per standard deviation and in raw units, with the nine cell weights centred
+(:func:`centre_cells`), as a frozen :class:`IRLResult`.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+import pandas as pd
+from sklearn.base import BaseEstimator
+from sklearn.utils.validation import check_is_fitted
+
+from ..errors import FitError
+from ..features import CELL_FEATURES, check_feature_names, compute_features
+from ..strokes import validate_strokes
+from .windows import check_horizon, window_means, window_members
+
+CONSTANT_TOLERANCE = 1e-9
+"""A feature whose std is at most this (relative to max(1, |mean|)) counts as constant."""
+
+
+class FitWarning(UserWarning):
+    """A fit went through, but its result needs care (the message says why)."""
+
+
+@dataclass(frozen=True)
+class FeatureScale:
+    """Per-feature mean and std of the data a fit was standardised on.
+
+    ``transform`` gives (f − mean)/std, or f/std when ``centred`` is False (the game
+    values of MMG, sums over a rally, keep their origin). With ``std`` = 1 and
+    ``mean`` = 0 it is the identity (``standardise=False``).
+    """
+
+    names: tuple[str, ...]
+    mean: np.ndarray
+    std: np.ndarray
+    centred: bool = True
+
+    @classmethod
+    def of(cls, values: np.ndarray, names: Iterable[str], *, centred: bool = True,
+           standardise: bool = True) -> FeatureScale:
+        """Give the scale of ``values`` (rows are windows or strokes, columns features)."""
+        values = np.asarray(values, dtype=float)
+        names = tuple(names)
+        mean = values.mean(axis=0) if len(values) else np.zeros(len(names))
+        std = values.std(axis=0) if len(values) else np.ones(len(names))
+        if not standardise:
+            return cls(names, np.zeros(len(names)), np.ones(len(names)), centred)
+        return cls(names, mean, std, centred)
+
+    def constant(self) -> list[str]:
+        """Give the features that do not vary in the data."""
+        return [n for n, m, s in zip(self.names, self.mean, self.std)
+                if not s > CONSTANT_TOLERANCE * max(1.0, abs(m))]
+
+    def select(self, names: Iterable[str]) -> FeatureScale:
+        """Give the scale of a subset of the features."""
+        index = [self.names.index(n) for n in names]
+        return FeatureScale(tuple(self.names[i] for i in index), self.mean[index], self.std[index], self.centred)
+
+    def transform(self, values: np.ndarray) -> np.ndarray:
+        """Give standardised ``values`` (any shape ending in the feature axis)."""
+        values = np.asarray(values, dtype=float)
+        return (values - self.mean) / self.std if self.centred else values / self.std
+
+    def to_frame(self) -> pd.DataFrame:
+        """Give the scale as a table: one row per feature, columns ``mean`` and ``std``."""
+        return pd.DataFrame({"mean": self.mean, "std": self.std}, index=pd.Index(self.names, name="feature"))
+
+
+def centre_cells(raw: pd.Series) -> pd.Series:
+    """Give raw-unit weights with the nine cell weights centred (when all nine are present).
+
+    Every shot that lands is in exactly one cell and every shot that fails is ``lost``,
+    so the nine cells plus ``lost`` sum to 1 on every shot: adding c to those ten
+    weights adds c to every reward and changes no choice. The representative reported
+    has cell weights of mean 0, with ``lost`` (when fitted) shifted by the same amount.
+    """
+    out = pd.Series(raw, dtype=float).copy()
+    if not all(c in out.index for c in CELL_FEATURES):
+        return out
+    shift = float(out[list(CELL_FEATURES)].mean())
+    out[list(CELL_FEATURES)] -= shift
+    if "lost" in out.index:
+        out["lost"] -= shift
+    return out
+
+
+def reward_cosine(w_true: Mapping[str, float] | pd.Series, w_est: Mapping[str, float] | pd.Series,
+                  std: Mapping[str, float] | pd.Series | None = None) -> float:
+    """Give the cosine similarity of two reward weight vectors, as recovery is measured.
+
+    Both are raw-unit weights (missing features weigh 0), centred as
+    :func:`centre_cells` does and multiplied by ``std`` (the per-feature std of the data,
+    e.g. ``estimator.feature_scale_["std"]``) before the cosine; only the features in
+    ``std`` count. Without ``std`` both are taken as already standardised.
+    """
+    est = pd.Series(w_est, dtype=float)
+    names = list(pd.Series(std).index) if std is not None else sorted(set(pd.Series(w_true).index) | set(est.index))
+    true = centre_cells(pd.Series(w_true, dtype=float).reindex(names, fill_value=0.0))
+    est = centre_cells(est.reindex(names, fill_value=0.0))
+    if std is not None:
+        scale = pd.Series(std, dtype=float).reindex(names).to_numpy()
+        true, est = true * scale, est * scale
+    norm = float(np.linalg.norm(true) * np.linalg.norm(est))
+    return float(true.to_numpy() @ est.to_numpy() / norm) if norm > 0 else 0.0
+
+
+@dataclass(frozen=True)
+class IRLResult:
+    """What a fit estimated, with which settings, and the optimiser's diagnostics."""
+
+    method: str
+    horizon: int
+    experts: tuple[str, ...]
+    baseline: tuple[str, ...]
+    weights: pd.Series
+    """Per standard deviation of each feature (cells centred)."""
+    raw_weights: pd.Series
+    """In the features' own units: ``weights / std``."""
+    feature_scale: pd.DataFrame
+    ci: pd.DataFrame | None
+    """Bootstrap interval of ``weights`` (columns ``low``, ``high``), or None without bootstrap."""
+    diagnostics: Mapping[str, Any] = field(default_factory=dict)
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_frame(self) -> pd.DataFrame:
+        """Give one row per feature: ``per_std``, ``raw``, ``ci_low``, ``ci_high``."""
+        frame = pd.DataFrame({"per_std": self.weights, "raw": self.raw_weights})
+        frame["ci_low"] = self.ci["low"] if self.ci is not None else np.nan
+        frame["ci_high"] = self.ci["high"] if self.ci is not None else np.nan
+        frame.index.name = "feature"
+        return frame
+
+    def to_dict(self) -> dict:
+        """Give the result as plain data: the JSON that ``pingpong-irl infer`` writes."""
+        weights = {}
+        for name in self.weights.index:
+            ci = None if self.ci is None else [float(self.ci.at[name, "low"]), float(self.ci.at[name, "high"])]
+            weights[name] = {"per_std": float(self.weights[name]), "raw": float(self.raw_weights[name]), "ci": ci}
+        scale = {name: {"mean": float(row["mean"]), "std": float(row["std"])}
+                 for name, row in self.feature_scale.iterrows()}
+        return {"method": self.method, "horizon": self.horizon, "experts": list(self.experts),
+                "baseline": list(self.baseline), "weights": weights, "feature_scale": scale,
+                "diagnostics": dict(self.diagnostics), "settings": dict(self.settings)}
+
+    def summary(self) -> str:
+        """Give a table a person can read: the weights, their intervals and the diagnostics."""
+        d = self.diagnostics
+        lines = [f"{self.method.upper()} ({d.get('variant', '')}), horizon {self.horizon}".replace(" ()", ""),
+                 f"experts: {', '.join(self.experts) or '-'}; baseline: {', '.join(self.baseline) or '-'}",
+                 f"windows: {d.get('n_windows')} expert, {d.get('n_baseline')} baseline; "
+                 f"solver {d.get('solver')} ({d.get('status')}), {d.get('iterations')} iterations, "
+                 f"objective {_fmt(d.get('objective'))}, {_fmt(d.get('time_s'))} s"]
+        if d.get("ess") is not None:
+            lines.append(f"effective sample size {_fmt(d['ess'])}; gradient norm {_fmt(d.get('gradient_norm'))}")
+        lines.append(self.to_frame().to_string(float_format=lambda v: f"{v: .4f}"))
+        lines += [f"warning: {w}" for w in d.get("warnings", [])]
+        return "\n".join(lines)
+
+
+@dataclass
+class StrokeData:
+    """A stroke table turned into arrays for a fit: selected features, windows, who is who."""
+
+    strokes: pd.DataFrame
+    names: tuple[str, ...]
+    values: np.ndarray
+    """(n, d) raw features of every stroke."""
+    members: np.ndarray
+    """(n, H) rows of each stroke's window (−1 past its end)."""
+    windows: np.ndarray
+    """(n, d) raw mean features of each stroke's window."""
+    rally: np.ndarray
+    """(n,) integer code of each stroke's rally (for the rally bootstrap)."""
+    expert_rows: np.ndarray
+    baseline_rows: np.ndarray
+    experts: tuple[str, ...]
+    baseline: tuple[str, ...]
+    info: dict
+
+
+class IRLEstimator(BaseEstimator):
+    """Base of the estimators: the fit flow, scoring, results (see the module docstring)."""
+
+    method: ClassVar[str] = ""
+    _needs_baseline: ClassVar[bool] = True
+
+    # --- the public flow --------------------------------------------------------------
+
+    def fit(self, strokes: pd.DataFrame, experts, baseline=None):
+        """Learn the experts' reward from the FULL stroke table; give ``self``.
+
+        ``experts`` and ``baseline`` are player ids (a list or a comma-separated string);
+        the baseline defaults to every other player who hits in the table.
+        """
+        started = time.perf_counter()
+        with _collected_warnings() as notes:
+            rng = np.random.default_rng(self.random_state)
+            horizon = check_horizon(self.horizon)
+            data = prepare_strokes(strokes, experts, baseline, horizon, self.features,
+                                   needs_baseline=self._needs_baseline, windows=self._uses_windows())
+            problem, scale, extra = self._problem_from_strokes(data, rng)
+            self._finish(problem, scale, horizon, data.experts, data.baseline, {**data.info, **extra}, rng,
+                         started, notes)
+        return self
+
+    def reward(self, strokes: pd.DataFrame) -> pd.Series:
+        """Give every stroke's window value J_H under the learned (raw-unit) reward."""
+        check_is_fitted(self, "weights_")
+        table = validate_strokes(strokes)
+        features = compute_features(table, validate=False)
+        missing = [n for n in self.feature_names_in_ if n not in features.values.columns]
+        if missing:
+            raise FitError(f"strokes: feature '{missing[0]}' of the fitted reward is not available in this "
+                           f"stroke table; expected a table that supplies every fitted feature.")
+        values = features.values[list(self.feature_names_in_)].to_numpy(dtype=float)
+        windows = window_means(values, window_members(table, self.horizon_))
+        return pd.Series(windows @ self.raw_weights_.to_numpy(), index=strokes.index, name="reward")
+
+    def summary(self) -> str:
+        """Give the fitted result's readable table (see :meth:`IRLResult.summary`)."""
+        check_is_fitted(self, "result_")
+        return self.result_.summary()
+
+    # --- hooks for the methods ---------------------------------------------------------
+
+    def _uses_windows(self) -> bool:
+        return True
+
+    def _problem_from_strokes(self, data: StrokeData, rng: np.random.Generator):  # pragma: no cover
+        raise NotImplementedError
+
+    def _solve(self, problem, rng: np.random.Generator) -> tuple[np.ndarray, dict]:  # pragma: no cover
+        raise NotImplementedError
+
+    def _variant(self) -> str:
+        return ""
+
+    # --- shared steps --------------------------------------------------------------------
+
+    def _finish(self, problem, scale: FeatureScale, horizon: int, experts, baseline, info: dict, rng, started,
+                notes) -> None:
+        """Solve, bootstrap, and set the fitted attributes."""
+        from .bootstrap import bootstrap_weights, percentile_interval
+
+        w_std, diagnostics = self._solve(problem, rng)
+        raw = centre_cells(pd.Series(w_std / scale.std, index=list(scale.names)))
+        per_std = raw * scale.std
+        ci = None
+        n_boot = int(self.bootstrap or 0)
+        if n_boot > 0:
+            samples = bootstrap_weights(self, problem, n_boot, rng, self.n_jobs)
+            samples = np.stack([centre_cells(pd.Series(s / scale.std, index=per_std.index)).to_numpy() * scale.std
+                                for s in samples])
+            ci = percentile_interval(samples, per_std.index)
+            diagnostics["bootstrap"] = n_boot
+        messages = [str(w.message) for w in notes if issubclass(w.category, FitWarning)]
+        diagnostics = {"method": self.method, "variant": self._variant(), **diagnostics, **info,
+                       "time_s": time.perf_counter() - started, "warnings": list(dict.fromkeys(messages))}
+        self.result_ = IRLResult(self.method, horizon, tuple(experts), tuple(baseline), per_std.rename("per_std"),
+                                 raw.rename("raw"), scale.to_frame(), ci, diagnostics, self.get_params(deep=False))
+        self.horizon_ = horizon
+        self.weights_ = self.result_.weights
+        self.raw_weights_ = self.result_.raw_weights
+        self.feature_scale_ = self.result_.feature_scale
+        self.ci_ = ci
+        self.diagnostics_ = diagnostics
+        self.feature_names_in_ = np.asarray(scale.names, dtype=object)
+        self.n_features_in_ = len(scale.names)
+        self.experts_ = tuple(experts)
+        self.baseline_ = tuple(baseline)
+
+    def _fit_arrays(self, build) -> None:
+        """Fit on precomputed windows: ``build(rng)`` gives (problem, scale, info)."""
+        started = time.perf_counter()
+        with _collected_warnings() as notes:
+            rng = np.random.default_rng(self.random_state)
+            horizon = check_horizon(self.horizon)
+            problem, scale, info = build(rng)
+            self._finish(problem, scale, horizon, (), (), info, rng, started, notes)
+
+    def _scale_and_select(self, values: np.ndarray, names, *, centred: bool = True) -> tuple[FeatureScale, list[int]]:
+        """Give the scale of ``values`` without its constant features (warned about) and the columns kept."""
+        scale = FeatureScale.of(values, names, centred=centred, standardise=self.standardise)
+        full = FeatureScale.of(values, names, centred=centred)
+        constant = full.constant()
+        for name in constant:
+            value = full.mean[full.names.index(name)]
+            warnings.warn(f"feature '{name}' is constant ({value:.4g}) in the fitted data: left out.", FitWarning,
+                          stacklevel=3)
+        keep = [i for i, n in enumerate(scale.names) if n not in constant]
+        if not keep:
+            raise FitError("features: every feature is constant in the fitted data; expected at least one "
+                           "that varies.")
+        return scale.select([scale.names[i] for i in keep]), keep
+
+
+def warn_if_indistinguishable(expert: np.ndarray, baseline: np.ndarray, names, z_critical: float | None = None
+                              ) -> float:
+    """Warn when no feature's mean differs between expert and baseline rows beyond chance; give max |z|.
+
+    Welch's z of each feature's mean difference, against a two-sided 5 % level with a
+    Bonferroni correction over the features (``z_critical`` overrides it).
+    """
+    from scipy.stats import norm
+
+    expert, baseline = np.asarray(expert, dtype=float), np.asarray(baseline, dtype=float)
+    if len(expert) < 2 or len(baseline) < 2:
+        return float("nan")
+    spread = np.sqrt(expert.var(axis=0, ddof=1) / len(expert) + baseline.var(axis=0, ddof=1) / len(baseline))
+    difference = np.abs(expert.mean(axis=0) - baseline.mean(axis=0))
+    z = np.divide(difference, spread, out=np.where(difference > 0, np.inf, 0.0), where=spread > 0)
+    critical = norm.isf(0.025 / max(len(z), 1)) if z_critical is None else z_critical
+    largest = float(z.max()) if len(z) else 0.0
+    if largest < critical:
+        warnings.warn(f"the experts' windows do not differ from the baseline's in any feature beyond chance "
+                      f"(largest |z| {largest:.2f} < {critical:.2f}): the weights carry no reliable signal.",
+                      FitWarning, stacklevel=3)
+    return largest
+
+
+def prepare_strokes(strokes: pd.DataFrame, experts, baseline, horizon: int, features=None, *,
+                    needs_baseline: bool = True, windows: bool = True) -> StrokeData:
+    """Turn the full stroke table into the arrays a fit needs (see :class:`StrokeData`).
+
+    Raises :class:`FitError` for unknown players, an expert who is also in the baseline,
+    no baseline strokes (when ``needs_baseline``), fewer than two usable expert windows,
+    or a horizon no expert window reaches.
+    """
+    table = validate_strokes(strokes)
+    computed = compute_features(table, validate=False)
+    names = _chosen_features(features, computed.values.columns, computed.unavailable)
+    experts, baseline = resolve_players(table, experts, baseline, needs_baseline)
+    values = computed.values[list(names)].to_numpy(dtype=float)
+    members = window_members(table, horizon if windows else 1)
+    means = window_means(values, members)
+    finite = np.isfinite(means).all(axis=1)
+    hitter = table["hitter"].to_numpy(dtype=object)
+    is_expert = np.isin(hitter, experts)
+    is_baseline = np.isin(hitter, baseline)
+    expert_rows = np.flatnonzero(is_expert & finite)
+    baseline_rows = np.flatnonzero(is_baseline & finite)
+    dropped = int(((is_expert | is_baseline) & ~finite).sum())
+    if len(expert_rows) < 2:
+        raise FitError(f"experts: {len(expert_rows)} usable stroke(s) of {', '.join(experts)} "
+                       f"({int(is_expert.sum())} in the table, {int((is_expert & ~finite).sum())} with missing "
+                       f"features); expected at least 2.")
+    if needs_baseline and len(baseline_rows) == 0:
+        raise FitError(f"baseline: no usable baseline strokes (players: {', '.join(baseline) or 'none'}); "
+                       f"expected strokes of players other than the experts.")
+    if windows and horizon > 1 and not ((members[expert_rows, 1:] >= 0).any()):
+        raise FitError(f"horizon {horizon}: none of the experts' {len(expert_rows)} strokes has a later stroke "
+                       f"of the same player in its rally; too few strokes for this horizon.")
+    rally = pd.factorize(table["match_id"].astype(str) + "\x1f" + table["rally_id"].astype(str))[0]
+    info = {"unavailable": dict(computed.unavailable), "dropped_windows": dropped,
+            "n_strokes": len(table), "feature_notes": list(computed.notes)}
+    return StrokeData(table, names, values, members, means, rally, expert_rows, baseline_rows, experts, baseline,
+                      info)
+
+
+def resolve_players(strokes: pd.DataFrame, experts, baseline, needs_baseline: bool = True
+                    ) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """Give (experts, baseline) as tuples of player ids who hit in ``strokes``, checked."""
+    hitters = sorted(set(strokes["hitter"].astype(str)))
+    experts = player_list(experts, "experts")
+    if not experts:
+        raise FitError("experts: no player id given; expected one or more ids of players who hit in the table.")
+    for player in experts:
+        if player not in hitters:
+            raise FitError(f"experts: player '{player}' hits no stroke in the stroke table; expected one of "
+                           f"{', '.join(hitters)}.")
+    if baseline is None:
+        baseline = tuple(p for p in hitters if p not in experts)
+    else:
+        baseline = player_list(baseline, "baseline")
+        for player in baseline:
+            if player in experts:
+                raise FitError(f"baseline: player '{player}' is also an expert; expected disjoint experts and "
+                               f"baseline.")
+            if player not in hitters:
+                raise FitError(f"baseline: player '{player}' hits no stroke in the stroke table; expected one of "
+                               f"{', '.join(hitters)}.")
+    if needs_baseline and not baseline:
+        raise FitError("baseline: no baseline strokes, since every player who hits is an expert; expected "
+                       "strokes of at least one other player.")
+    return experts, tuple(baseline)
+
+
+def as_window_matrix(values, names, where: str, ndim: int = 2) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Give precomputed windows as a finite float matrix and their feature names (a DataFrame's columns or given)."""
+    if isinstance(values, pd.DataFrame):
+        names = tuple(values.columns) if names is None else tuple(names)
+        matrix = values[list(names)].to_numpy(dtype=float)
+    else:
+        matrix = np.asarray(values, dtype=float)
+        if matrix.ndim != ndim:
+            raise FitError(f"{where}: expected a {ndim}-d array ({'rows × ' * (ndim - 1)}features), got shape "
+                           f"{matrix.shape}.")
+        names = tuple(f"f{i}" for i in range(matrix.shape[-1])) if names is None else tuple(names)
+    if matrix.shape[-1] != len(names):
+        raise FitError(f"{where}: {matrix.shape[-1]} columns but {len(names)} feature names; expected one name each.")
+    if len(matrix) == 0:
+        raise FitError(f"{where}: no rows; expected at least one window.")
+    if not np.isfinite(matrix).all():
+        raise FitError(f"{where}: holds NaN or infinite values; expected finite features.")
+    return matrix, names
+
+
+# --- helpers ---------------------------------------------------------------------------
+
+def player_list(ids, where: str) -> tuple[str, ...]:
+    """Give player ids (a list or a comma-separated string) as a tuple of unique strings."""
+    if isinstance(ids, str):
+        ids = [p for p in (s.strip() for s in ids.split(",")) if p]
+    try:
+        out = tuple(dict.fromkeys(str(p) for p in ids))
+    except TypeError:
+        raise FitError(f"{where}: expected player ids (a list or a comma-separated string), got {ids!r}.") from None
+    return out
+
+
+def _chosen_features(requested, available, unavailable: Mapping[str, str]) -> tuple[str, ...]:
+    """Give the features to fit: the requested ones (all available by default) that the data supplies."""
+    available = tuple(available)
+    if requested is None:
+        return available
+    names = check_feature_names([requested] if isinstance(requested, str) else requested)
+    for name in names:
+        if name not in available:
+            warnings.warn(f"feature '{name}' is not available in this stroke table "
+                          f"({unavailable.get(name, 'no values')}): left out.", FitWarning, stacklevel=4)
+    chosen = tuple(n for n in names if n in available)
+    if not chosen:
+        raise FitError("features: none of the requested features is available in this stroke table; expected "
+                       f"some of {', '.join(available)}.")
+    return chosen
+
+
+class _collected_warnings:
+    """Record the warnings raised during a fit (a live list, for the diagnostics), then let them through."""
+
+    def __enter__(self) -> list:
+        self._catcher = warnings.catch_warnings(record=True)
+        self._caught = self._catcher.__enter__()
+        warnings.simplefilter("always", FitWarning)
+        return self._caught
+
+    def __exit__(self, *exc) -> None:
+        caught = list(self._caught)
+        self._catcher.__exit__(*exc)
+        for item in caught:
+            warnings.warn_explicit(item.message, item.category, item.filename, item.lineno)
+
+
+def _fmt(value) -> str:
+    if value is None:
+        return "-"
+    return f"{value:.4g}" if isinstance(value, (float, np.floating)) else str(value)
