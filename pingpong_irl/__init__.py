@@ -14,6 +14,8 @@ from .errors import (FeatureError, FitError, LoaderError, OutputError, PingPongI
                      ScenarioError, StrokeTableError)
 from .features import (CELL_FEATURES, FEATURE_NAMES, FEATURES, FeatureInfo, StrokeFeatures,
                        compute_features, feature_table)
+from .irl import (FitWarning, IRLResult, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL,
+                  reward_cosine, stroke_states)
 from .irl.windows import window_means, window_members, window_table
 from .strokes import (OPTIONAL_COLUMNS, OUTCOMES, REQUIRED_COLUMNS, read_metadata, read_strokes,
                       validate_strokes, write_strokes)
@@ -28,5 +30,7 @@ __all__ = [
     "FEATURES", "FEATURE_NAMES", "CELL_FEATURES", "FeatureInfo", "StrokeFeatures",
     "compute_features", "feature_table",
     "window_members", "window_means", "window_table",
+    "MaxMarginGameIRL", "MaxMarginStateIRL", "RelativeEntropyIRL", "IRLResult", "FitWarning",
+    "reward_cosine", "stroke_states",
     "half_turn", "to_hitter_frame",
 ]

@@ -462,8 +462,21 @@ class _collected_warnings:
     def __exit__(self, *exc) -> None:
         caught = list(self._caught)
         self._catcher.__exit__(*exc)
+        level = _outside_package_level()
         for item in caught:
-            warnings.warn_explicit(item.message, item.category, item.filename, item.lineno)
+            warnings.warn(item.message, item.category, stacklevel=level)
+
+
+def _outside_package_level() -> int:
+    """Give the ``stacklevel`` that points a warning at the first caller outside this package."""
+    import os
+    import sys
+
+    package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    frame, level = sys._getframe(1), 1
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(package + os.sep):
+        frame, level = frame.f_back, level + 1
+    return level
 
 
 def _fmt(value) -> str:

@@ -36,6 +36,7 @@ import pandas as pd
 from scipy.optimize import minimize
 from scipy.special import logsumexp
 from sklearn.utils.validation import check_is_fitted
+from threadpoolctl import threadpool_limits
 
 from ..errors import FitError
 from ..features import compute_features
@@ -218,9 +219,11 @@ class RelativeEntropyIRL(IRLEstimator):
             value = -(theta @ observed - log_partition) + epsilon @ (x[:d] + x[d:])
             return value, np.concatenate([-g + epsilon, g + epsilon])
 
-        result = minimize(negative_dual, np.zeros(2 * d), jac=True, method="L-BFGS-B",
-                          bounds=[(0.0, None)] * (2 * d), options={"maxiter": int(self.max_iter), "gtol": 1e-9,
-                                                                    "ftol": 1e-13})
+        # Matrix-vector products of this shape run slower on several BLAS threads (measured on 2 cores).
+        with threadpool_limits(limits=1, user_api="blas"):
+            result = minimize(negative_dual, np.zeros(2 * d), jac=True, method="L-BFGS-B",
+                              bounds=[(0.0, None)] * (2 * d),
+                              options={"maxiter": int(self.max_iter), "gtol": 1e-9, "ftol": 1e-13})
         theta = result.x[:d] - result.x[d:]
         _, expected = problem.partition(theta)
         smooth = observed - expected
@@ -350,16 +353,31 @@ class _SampledProblem:
     def _scores(self, theta: np.ndarray) -> np.ndarray:
         n, k, d = self.candidates.shape
         scores = (self.candidates.reshape(n * k, d) @ theta).reshape(n, k)
-        return np.where(self.valid, scores, -np.inf)
+        return scores if self.all_valid else np.where(self.valid, scores, -np.inf)
+
+    @property
+    def all_valid(self) -> bool:
+        return bool(self.valid.all())
+
+    def _probabilities(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Give each set's log Σ_c exp(θ·F_c) and the candidates' probabilities (max-shifted, in log space)."""
+        scores = self._scores(theta)
+        top = scores.max(axis=1, keepdims=True)
+        p = np.exp(scores - top)
+        total = p.sum(axis=1, keepdims=True)
+        p /= total
+        return (top + np.log(total))[:, 0], p
 
     def partition(self, theta: np.ndarray) -> tuple[float, np.ndarray]:
         """Give the mean over sets of log Σ_c (1/m) exp(θ·F_c) and the mean reweighted feature expectation."""
         n, k, d = self.candidates.shape
-        scores = self._scores(theta)
-        log_z = logsumexp(scores, axis=1)
-        p = np.exp(scores - log_z[:, None])
+        log_z, p = self._probabilities(theta)
         expected = p.reshape(n * k) @ self.candidates.reshape(n * k, d) / n
-        return float(np.mean(log_z - np.log(self.valid.sum(axis=1)))), expected
+        return float(np.mean(log_z) - self.mean_log_size), expected
+
+    @property
+    def mean_log_size(self) -> float:
+        return float(np.mean(np.log(self.valid.sum(axis=1))))
 
     def log_likelihood(self, theta: np.ndarray) -> float:
         """Give the mean conditional log-likelihood of the observed candidates [nats per stroke]."""
@@ -373,8 +391,7 @@ class _SampledProblem:
 
     def effective_sizes(self, theta: np.ndarray) -> tuple[float, float]:
         """Give the mean per-set ESS of the fitted candidate weights and the mean number of candidates."""
-        scores = self._scores(theta)
-        p = np.exp(scores - logsumexp(scores, axis=1)[:, None])
+        _, p = self._probabilities(theta)
         return float(np.mean(1.0 / np.sum(p * p, axis=1))), float(self.valid.sum(axis=1).mean())
 
     def resample(self, rng) -> _SampledProblem:

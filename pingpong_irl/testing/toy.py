@@ -10,6 +10,11 @@ independently of the estimators), their features come from
 softmax(β w·f): the ``expert`` with ``beta``, the ``novice`` with ``baseline_beta``
 (0: at random). Every shot lands; the last of a rally is a winner. Choices are greedy
 (horizon 1).
+
+With ``flight="ballistic"`` the candidates are physically consistent instead: the
+elevation is the one that lands the ball at the drawn bounce at the drawn speed
+(:func:`pingpong_irl.ballistics.launch`, no spin), and targets that cannot be reached
+or would hit the net are drawn again, as a player choosing among real shots would.
 """
 
 from __future__ import annotations
@@ -48,8 +53,8 @@ class BoltzmannToy:
 def boltzmann_toy(n_strokes: int = 2000, *, weights: dict[str, float] | None = None, beta: float = 8.0,
                   n_candidates: int = 32, baseline_beta: float = 0.0, rally_length: int = 4,
                   speed_range: tuple[float, float] = (4.0, 20.0), elevation_range: tuple[float, float] = (-0.1, 0.5),
-                  baseline_state_shift: float = 0.0, random_state: int | np.random.Generator | None = 0
-                  ) -> BoltzmannToy:
+                  baseline_state_shift: float = 0.0, flight: str = "uniform",
+                  random_state: int | np.random.Generator | None = 0) -> BoltzmannToy:
     """Give a toy with about ``n_strokes`` expert strokes (and as many novice strokes).
 
     ``baseline_state_shift`` [m] moves the novice's states: it hits from that much
@@ -58,6 +63,8 @@ def boltzmann_toy(n_strokes: int = 2000, *, weights: dict[str, float] | None = N
     """
     if rally_length < 2 or rally_length % 2:
         raise ValueError(f"rally_length: expected an even number ≥ 2, got {rally_length!r}")
+    if flight not in ("uniform", "ballistic"):
+        raise ValueError(f"flight: expected 'uniform' or 'ballistic', got {flight!r}")
     rng = np.random.default_rng(random_state)
     w = pd.Series(0.0, index=list(TOY_FEATURES))
     w.update(pd.Series(TOY_WEIGHTS if weights is None else weights, dtype=float))
@@ -82,12 +89,14 @@ def boltzmann_toy(n_strokes: int = 2000, *, weights: dict[str, float] | None = N
     bx = rng.uniform(0.0, HALF_LENGTH, (n, k))
     by = rng.uniform(-HALF_WIDTH, HALF_WIDTH, (n, k))
     speed = rng.uniform(*speed_range, (n, k))
-    elevation = rng.uniform(*elevation_range, (n, k))
-    run_x, run_y = bx - hit[:, :1], by - hit[:, 1:2]
-    heading = np.arctan2(run_y, run_x)
-    vx = speed * np.cos(elevation) * np.cos(heading)
-    vy = speed * np.cos(elevation) * np.sin(heading)
-    vz = speed * np.sin(elevation)
+    if flight == "uniform":
+        elevation = rng.uniform(*elevation_range, (n, k))
+        heading = np.arctan2(by - hit[:, 1:2], bx - hit[:, :1])
+        vx = speed * np.cos(elevation) * np.cos(heading)
+        vy = speed * np.cos(elevation) * np.sin(heading)
+        vz = speed * np.sin(elevation)
+    else:
+        vx, vy, vz = _reachable_shots(hit, bx, by, speed, speed_range, rng)
     columns = {"hit_x": hit[:, :1], "hit_y": hit[:, 1:2], "vx": vx, "vy": vy, "vz": vz, "bounce_x": bx,
                "bounce_y": by, "receiver_x": receiver[:, :1], "receiver_y": receiver[:, 1:2],
                "receiver_vy": receiver_v[:, 1:2]}
@@ -122,3 +131,28 @@ def boltzmann_toy(n_strokes: int = 2000, *, weights: dict[str, float] | None = N
     order = np.argsort(np.arange(k)[None, :] != chosen[:, None], axis=1, kind="stable")  # chosen first
     candidates = np.take_along_axis(features, order[:, :, None], axis=1)[expert]
     return BoltzmannToy(validate_strokes(frame, "toy strokes"), w, candidates)
+
+
+def _reachable_shots(hit: np.ndarray, bx: np.ndarray, by: np.ndarray, speed: np.ndarray,
+                     speed_range: tuple[float, float], rng: np.random.Generator, rounds: int = 500):
+    """Give launch velocities landing at (bx, by), redrawing (in place) targets no flat shot clears the net to."""
+    from ..ballistics import launch
+
+    n, k = bx.shape
+    velocity = np.full((n, k, 3), np.nan)
+    todo = np.ones((n, k), dtype=bool)
+    for _ in range(rounds):
+        rows, cols = np.nonzero(todo)
+        shot = launch(hit[rows], np.stack([bx[rows, cols], by[rows, cols]], -1), speed[rows, cols])
+        ok = shot.feasible & (shot.net_clearance > 0)
+        velocity[rows[ok], cols[ok]] = shot.velocity[ok]
+        todo[rows[ok], cols[ok]] = False
+        m = int(todo.sum())
+        if m == 0:
+            break
+        bx[todo] = rng.uniform(0.0, HALF_LENGTH, m)
+        by[todo] = rng.uniform(-HALF_WIDTH, HALF_WIDTH, m)
+        speed[todo] = rng.uniform(*speed_range, m)
+    if todo.any():
+        raise ValueError("flight: some candidate shots found no reachable target; widen speed_range")
+    return velocity[..., 0], velocity[..., 1], velocity[..., 2]
