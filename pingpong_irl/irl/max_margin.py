@@ -4,7 +4,10 @@
 V(τ, w) = w·F(τ), F(τ) the sum (discounted by ``discount`` per own shot) of the player's
 features over the rally, averaged over rallies into μ; it maximises the margin t with
 w·(μ_E − μ_j) ≥ t for every baseline player j (or, with one baseline player, for
-``n_groups`` bootstrap groups of that player's rallies) and ‖w‖₂ ≤ 1.
+``n_groups`` bootstrap groups of that player's rallies) and ‖w‖₂ ≤ 1. The weights
+reported are t·w: their direction is the maximiser's, their norm the margin (0 when no
+reward lets the experts beat every baseline group, so that experts no better than the
+baseline get weights near zero).
 
 :class:`MaxMarginStateIRL` (MMS) compares each expert stroke with the k most similar
 baseline states (standardised state vectors, :mod:`pingpong_irl.irl.states`) by their
@@ -35,6 +38,8 @@ from .states import stroke_states
 
 DEFAULT_SOLVERS = ("CLARABEL", "SCS")
 """The conic solvers tried in turn (both ship with cvxpy)."""
+MARGIN_TOLERANCE = 1e-6
+"""An MMG margin up to this (the solvers' accuracy) counts as no margin."""
 
 
 class MaxMarginGameIRL(IRLEstimator):
@@ -124,12 +129,12 @@ class MaxMarginGameIRL(IRLEstimator):
         w, t = cp.Variable(d), cp.Variable()
         program = cp.Problem(cp.Maximize(t), [differences @ w >= t, cp.norm(w, 2) <= 1])
         solver, status = solve_program(program, self.solvers, "MMG margin program")
-        weights = np.asarray(w.value, dtype=float)
         margin = float(t.value)
-        if margin <= 0:
+        separated = margin > MARGIN_TOLERANCE
+        weights = (margin if separated else 0.0) * np.asarray(w.value, dtype=float)
+        if not separated:
             warnings.warn(f"MMG: no reward gives the experts' rallies a higher value than every baseline group's "
-                          f"(margin {margin:.3g} ≤ 0): the weights are not a separating reward.", FitWarning,
-                          stacklevel=2)
+                          f"(margin {margin:.3g} ≤ {MARGIN_TOLERANCE:g}): the weights are set to 0.", FitWarning, stacklevel=2)
         return weights, {"solver": solver, "status": status, "iterations": _iterations(program),
                          "objective": margin, "margin": margin, "groups": groups, "n_groups": len(mu_other),
                          "ess": None, "gradient_norm": None}
