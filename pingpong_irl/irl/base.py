@@ -50,16 +50,27 @@ class FeatureScale:
     centred: bool = True
 
     @classmethod
-    def of(cls, values: np.ndarray, names: Iterable[str], *, centred: bool = True,
-           standardise: bool = True) -> FeatureScale:
-        """Give the scale of ``values`` (rows are windows or strokes, columns features)."""
-        values = np.asarray(values, dtype=float)
+    def of(cls, parts, names: Iterable[str], *, centred: bool = True) -> FeatureScale:
+        """Give the scale of the rows of ``parts`` together (arrays whose last axis is the features).
+
+        The parts are not stacked: each part's moments are pooled, so large window sets
+        are not copied.
+        """
         names = tuple(names)
-        mean = values.mean(axis=0) if len(values) else np.zeros(len(names))
-        std = values.std(axis=0) if len(values) else np.ones(len(names))
-        if not standardise:
+        parts = [parts] if isinstance(parts, np.ndarray) else list(parts)
+        moments = [column_moments(p) for p in parts]
+        total = sum(n for n, _, _ in moments)
+        if total == 0:
             return cls(names, np.zeros(len(names)), np.ones(len(names)), centred)
-        return cls(names, mean, std, centred)
+        mean = sum(n * m for n, m, _ in moments) / total
+        var = sum(n * (v + (m - mean) ** 2) for n, m, v in moments) / total
+        return cls(names, mean, np.sqrt(var), centred)
+
+    @classmethod
+    def identity(cls, names: Iterable[str], centred: bool = True) -> FeatureScale:
+        """Give the scale that leaves features as they are (``standardise=False``)."""
+        names = tuple(names)
+        return cls(names, np.zeros(len(names)), np.ones(len(names)), centred)
 
     def constant(self) -> list[str]:
         """Give the features that do not vary in the data."""
@@ -72,13 +83,40 @@ class FeatureScale:
         return FeatureScale(tuple(self.names[i] for i in index), self.mean[index], self.std[index], self.centred)
 
     def transform(self, values: np.ndarray) -> np.ndarray:
-        """Give standardised ``values`` (any shape ending in the feature axis)."""
+        """Give standardised ``values`` (any shape ending in the feature axis; the identity returns them as given)."""
         values = np.asarray(values, dtype=float)
-        return (values - self.mean) / self.std if self.centred else values / self.std
+        if not self.mean.any() and (self.std == 1).all():
+            return values
+        out = np.subtract(values, self.mean) if self.centred else values.copy()
+        out /= self.std
+        return out
 
     def to_frame(self) -> pd.DataFrame:
         """Give the scale as a table: one row per feature, columns ``mean`` and ``std``."""
         return pd.DataFrame({"mean": self.mean, "std": self.std}, index=pd.Index(self.names, name="feature"))
+
+
+def column_moments(values: np.ndarray, chunk: int = 65536) -> tuple[int, np.ndarray, np.ndarray]:
+    """Give (rows, mean, variance) of each column of ``values`` (last axis), two passes, chunked.
+
+    The second pass works on blocks of rows, so no temporary of the data's size is made.
+    """
+    x = np.asarray(values, dtype=float)
+    x = x.reshape(-1, x.shape[-1])
+    n = len(x)
+    if n == 0:
+        return 0, np.zeros(x.shape[1]), np.zeros(x.shape[1])
+    mean = x.mean(axis=0)
+    total = np.zeros(x.shape[1])
+    for start in range(0, n, chunk):  # a loop over blocks of rows, not over rows
+        block = x[start:start + chunk] - mean
+        total += np.einsum("ij,ij->j", block, block)
+    return n, mean, total / n
+
+
+def select_columns(values: np.ndarray, keep: list[int]) -> np.ndarray:
+    """Give the feature columns ``keep`` of ``values`` (the array itself when that is all of them)."""
+    return values if keep == list(range(values.shape[-1])) else values[..., keep]
 
 
 def centre_cells(raw: pd.Series) -> pd.Series:
@@ -293,20 +331,20 @@ class IRLEstimator(BaseEstimator):
             problem, scale, info = build(rng)
             self._finish(problem, scale, horizon, (), (), info, rng, started, notes)
 
-    def _scale_and_select(self, values: np.ndarray, names, *, centred: bool = True) -> tuple[FeatureScale, list[int]]:
-        """Give the scale of ``values`` without its constant features (warned about) and the columns kept."""
-        scale = FeatureScale.of(values, names, centred=centred, standardise=self.standardise)
-        full = FeatureScale.of(values, names, centred=centred)
+    def _scale_and_select(self, parts, names, *, centred: bool = True) -> tuple[FeatureScale, list[int]]:
+        """Give the scale of the rows of ``parts`` without constant features (warned about) and the columns kept."""
+        full = FeatureScale.of(parts, names, centred=centred)
         constant = full.constant()
         for name in constant:
             value = full.mean[full.names.index(name)]
             warnings.warn(f"feature '{name}' is constant ({value:.4g}) in the fitted data: left out.", FitWarning,
                           stacklevel=3)
-        keep = [i for i, n in enumerate(scale.names) if n not in constant]
+        keep = [i for i, n in enumerate(full.names) if n not in constant]
         if not keep:
             raise FitError("features: every feature is constant in the fitted data; expected at least one "
                            "that varies.")
-        return scale.select([scale.names[i] for i in keep]), keep
+        scale = full if self.standardise else FeatureScale.identity(full.names, centred)
+        return scale.select([full.names[i] for i in keep]), keep
 
 
 def warn_if_indistinguishable(expert: np.ndarray, baseline: np.ndarray, names, z_critical: float | None = None
@@ -318,11 +356,11 @@ def warn_if_indistinguishable(expert: np.ndarray, baseline: np.ndarray, names, z
     """
     from scipy.stats import norm
 
-    expert, baseline = np.asarray(expert, dtype=float), np.asarray(baseline, dtype=float)
-    if len(expert) < 2 or len(baseline) < 2:
+    (n_e, mean_e, var_e), (n_b, mean_b, var_b) = column_moments(expert), column_moments(baseline)
+    if n_e < 2 or n_b < 2:
         return float("nan")
-    spread = np.sqrt(expert.var(axis=0, ddof=1) / len(expert) + baseline.var(axis=0, ddof=1) / len(baseline))
-    difference = np.abs(expert.mean(axis=0) - baseline.mean(axis=0))
+    spread = np.sqrt(var_e / (n_e - 1) + var_b / (n_b - 1))
+    difference = np.abs(mean_e - mean_b)
     z = np.divide(difference, spread, out=np.where(difference > 0, np.inf, 0.0), where=spread > 0)
     critical = norm.isf(0.025 / max(len(z), 1)) if z_critical is None else z_critical
     largest = float(z.max()) if len(z) else 0.0

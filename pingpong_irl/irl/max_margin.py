@@ -32,7 +32,8 @@ import pandas as pd
 from sklearn.neighbors import NearestNeighbors
 
 from ..errors import FitError
-from .base import FitWarning, IRLEstimator, StrokeData, as_window_matrix, warn_if_indistinguishable
+from .base import (FitWarning, IRLEstimator, StrokeData, as_window_matrix, select_columns,
+                   warn_if_indistinguishable)
 from .bootstrap import resample_groups
 from .states import stroke_states
 
@@ -76,8 +77,9 @@ class MaxMarginGameIRL(IRLEstimator):
             pd.factorize(np.asarray(baseline_players))[0]
 
         def build(rng):
-            scale, keep = self._scale_and_select(np.vstack([expert, baseline]), names, centred=False)
-            problem = _GameProblem(scale.transform(expert[:, keep]), scale.transform(baseline[:, keep]), players,
+            scale, keep = self._scale_and_select([expert, baseline], names, centred=False)
+            problem = _GameProblem(scale.transform(select_columns(expert, keep)),
+                                   scale.transform(select_columns(baseline, keep)), players,
                                    np.arange(len(expert)), len(expert) + np.arange(len(baseline)))
             warn_if_indistinguishable(problem.expert, problem.baseline, scale.names)
             return problem, scale, {"n_windows": len(expert), "n_baseline": len(baseline)}
@@ -97,7 +99,7 @@ class MaxMarginGameIRL(IRLEstimator):
         rows = np.concatenate([data.expert_rows, data.baseline_rows])
         scale, keep = self._scale_and_select(data.values[rows], data.names, centred=False)
         returns, pair_rally, pair_hitter = rally_returns(data, float(self.discount))
-        returns = scale.transform(returns[:, keep])
+        returns = scale.transform(select_columns(returns, keep))
         is_expert = np.isin(pair_hitter, data.experts)
         is_baseline = np.isin(pair_hitter, data.baseline)
         problem = _GameProblem(returns[is_expert], returns[is_baseline],
@@ -173,9 +175,9 @@ class MaxMarginStateIRL(IRLEstimator):
         b_states = np.asarray(baseline_states, dtype=float).reshape(len(baseline), -1)
 
         def build(rng):
-            scale, keep = self._scale_and_select(np.vstack([expert, baseline]), names)
-            problem = _StateProblem(scale.transform(expert[:, keep]), e_states, scale.transform(baseline[:, keep]),
-                                    b_states, np.arange(len(expert)), len(expert) + np.arange(len(baseline)))
+            scale, keep = self._scale_and_select([expert, baseline], names)
+            problem = _StateProblem(scale.transform(select_columns(expert, keep)), e_states,
+                                    scale.transform(select_columns(baseline, keep)), b_states, np.arange(len(expert)), len(expert) + np.arange(len(baseline)))
             warn_if_indistinguishable(problem.expert, problem.baseline, scale.names)
             return problem, scale, {"n_windows": len(expert), "n_baseline": len(baseline)}
 
@@ -204,9 +206,10 @@ class MaxMarginStateIRL(IRLEstimator):
         scale, keep = self._scale_and_select(data.windows[rows], data.names)
         states = stroke_states(data.strokes)
         state_scale = states.scale(rows)
-        problem = _StateProblem(scale.transform(data.windows[data.expert_rows][:, keep]),
+        windows = select_columns(data.windows, keep)
+        problem = _StateProblem(scale.transform(windows[data.expert_rows]),
                                 states.standardised(state_scale, data.expert_rows),
-                                scale.transform(data.windows[data.baseline_rows][:, keep]),
+                                scale.transform(windows[data.baseline_rows]),
                                 states.standardised(state_scale, data.baseline_rows),
                                 data.rally[data.expert_rows], data.rally[data.baseline_rows])
         warn_if_indistinguishable(problem.expert, problem.baseline, scale.names)
@@ -215,7 +218,10 @@ class MaxMarginStateIRL(IRLEstimator):
         return problem, scale, info
 
     def _solve(self, problem: _StateProblem, rng):
-        neighbours = NearestNeighbors(n_neighbors=int(self.k_neighbors)).fit(problem.baseline_states)
+        # Brute force (chunked distance products) beats the trees on 15-d states: measured 1.7 s against
+        # 2.5 s (k-d tree) for 10⁴ expert and 5·10⁴ baseline states on 2 cores.
+        neighbours = NearestNeighbors(n_neighbors=int(self.k_neighbors), algorithm="brute").fit(
+            problem.baseline_states)
         distance, index = neighbours.kneighbors(problem.expert_states)
         differences = problem.expert - problem.baseline[index].mean(axis=1)
         common = {"ess": None, "gradient_norm": None, "mean_neighbour_distance": float(distance.mean())}

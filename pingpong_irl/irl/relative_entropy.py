@@ -42,7 +42,7 @@ from ..errors import FitError
 from ..features import compute_features
 from ..strokes import validate_strokes
 from .alternatives import AlternativeSampler, proposal_for
-from .base import (FitWarning, IRLEstimator, StrokeData, as_window_matrix, player_list,
+from .base import (FitWarning, IRLEstimator, StrokeData, as_window_matrix, player_list, select_columns,
                    warn_if_indistinguishable)
 from .bootstrap import resample_groups
 from .windows import window_means, window_members
@@ -107,15 +107,15 @@ class RelativeEntropyIRL(IRLEstimator):
                            f"expected one set of alternatives per expert window.")
 
         def build(rng):
-            pooled = np.vstack([expert, baseline.reshape(-1, len(names))])
-            scale, keep = self._scale_and_select(pooled, names)
+            scale, keep = self._scale_and_select([expert, baseline], names)
             groups = np.arange(len(expert))
+            observed = scale.transform(select_columns(expert, keep))
+            samples = scale.transform(select_columns(baseline, keep))
             if sampled:
                 mask = np.ones(baseline.shape[:2], dtype=bool) if valid is None else np.asarray(valid, dtype=bool)
-                problem = _SampledProblem.of(scale.transform(expert[:, keep]), scale.transform(baseline[..., keep]),
-                                             mask, groups)
+                problem = _SampledProblem.of(observed, samples, mask, groups)
             else:
-                problem = _PlayersProblem(scale.transform(expert[:, keep]), scale.transform(baseline[:, keep]),
+                problem = _PlayersProblem(observed, samples,
                                           _importance(importance_weights, len(baseline)), groups,
                                           len(expert) + np.arange(len(baseline)))
                 warn_if_indistinguishable(problem.expert, problem.baseline, scale.names)
@@ -182,7 +182,7 @@ class RelativeEntropyIRL(IRLEstimator):
     def _problem_from_strokes(self, data: StrokeData, rng):
         rows = np.concatenate([data.expert_rows, data.baseline_rows])
         scale, keep = self._scale_and_select(data.windows[rows], data.names)
-        windows = data.windows[:, keep]
+        windows = select_columns(data.windows, keep)
         info = {"n_windows": len(data.expert_rows)}
         if self.alternatives == "players":
             if len(data.baseline_rows) == 0:
@@ -198,7 +198,8 @@ class RelativeEntropyIRL(IRLEstimator):
         proposal = proposal_for(data.strokes, rows, self.elevation, self.speed_range, self.elevation_range,
                                 self.topspin)
         sampler = AlternativeSampler(proposal, scale.names, data.members.shape[1], self.n_alternatives,
-                                     self.k_neighbors).fit(data.strokes, data.values[:, keep], data.members, rows)
+                                     self.k_neighbors).fit(data.strokes, select_columns(data.values, keep),
+                                                           data.members, rows)
         alternatives, valid = sampler.windows(data.strokes, data.expert_rows, rng)
         valid &= np.isfinite(alternatives).all(axis=-1)
         problem = _SampledProblem.of(scale.transform(windows[data.expert_rows]), scale.transform(alternatives),
@@ -288,11 +289,26 @@ class _PlayersProblem:
         return (np.maximum(self.expert.max(axis=0), self.baseline.max(axis=0))
                 - np.minimum(self.expert.min(axis=0), self.baseline.min(axis=0)))
 
+    def __post_init__(self):
+        uniform = bool(np.all(self.importance == self.importance[0]))
+        object.__setattr__(self, "_log_importance", None if uniform else np.log(self.importance))
+
+    def _weights(self, theta: np.ndarray) -> tuple[float, np.ndarray]:
+        """Give log Σ w exp(θ·F) and the normalised weights w exp(θ·F) of the samples (max-shifted)."""
+        scores = self.baseline @ theta
+        if self._log_importance is not None:
+            scores += self._log_importance
+        top = scores.max()
+        p = np.exp(scores - top)
+        total = p.sum()
+        p /= total
+        shift = 0.0 if self._log_importance is not None else -np.log(len(scores))
+        return float(top + np.log(total) + shift), p
+
     def partition(self, theta: np.ndarray) -> tuple[float, np.ndarray]:
         """Give log Σ w exp(θ·F) and the reweighted feature expectation."""
-        scores = self.baseline @ theta + np.log(self.importance)
-        log_z = logsumexp(scores)
-        return float(log_z), np.exp(scores - log_z) @ self.baseline
+        log_z, p = self._weights(theta)
+        return log_z, p @ self.baseline
 
     ess_meaning = "baseline windows under one partition function"
 
@@ -301,8 +317,7 @@ class _PlayersProblem:
 
     def effective_sizes(self, theta: np.ndarray) -> tuple[float, float]:
         """Give the ESS of the fitted reweighting and of the importance weights."""
-        scores = self.baseline @ theta + np.log(self.importance)
-        p = np.exp(scores - logsumexp(scores))
+        _, p = self._weights(theta)
         return float(1.0 / np.sum(p * p)), float(1.0 / np.sum(self.importance ** 2))
 
     def resample(self, rng) -> _PlayersProblem:
