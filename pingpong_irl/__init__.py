@@ -10,11 +10,11 @@ try:
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0"
 
-from .errors import (FeatureError, FitError, LoaderError, OutputError, PingPongIRLError,
+from .errors import (FeatureError, FitError, FitWarning, LoaderError, OutputError, PingPongIRLError,
                      ScenarioError, StrokeTableError)
 from .features import (CELL_FEATURES, FEATURE_NAMES, FEATURES, FeatureInfo, StrokeFeatures,
                        compute_features, feature_table)
-from .irl import (FitWarning, IRLResult, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL,
+from .irl import (IRLResult, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL,
                   reward_cosine, stroke_states)
 from .irl.windows import window_means, window_members, window_table
 from .strokes import (OPTIONAL_COLUMNS, OUTCOMES, REQUIRED_COLUMNS, read_metadata, read_strokes,

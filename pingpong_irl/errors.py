@@ -32,3 +32,7 @@ class FitError(PingPongIRLError, RuntimeError):
 
 class OutputError(PingPongIRLError, OSError):
     """An output path cannot be written (exists without --force, or is an input)."""
+
+
+class FitWarning(UserWarning):
+    """A fit went through, but its result needs care (the message says why)."""

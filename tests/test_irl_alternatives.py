@@ -1,7 +1,6 @@
 """Sampled alternatives: the stated proposal, physically consistent shots, and what follows a shot."""
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from pingpong_irl.ballistics import integrate, topspin_vector

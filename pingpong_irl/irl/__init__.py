@@ -6,7 +6,9 @@ a stroke table; :func:`reward_cosine` measures how close a learned reward is to 
 """
 
 from .alternatives import PROPOSAL_PERCENTILES, ActionProposal
-from .base import FeatureScale, FitWarning, IRLResult, centre_cells, reward_cosine
+from ..errors import FitWarning
+from .base import FeatureScale, IRLResult, centre_cells, reward_cosine
+from .infer import infer, make_estimator
 from .max_margin import MaxMarginGameIRL, MaxMarginStateIRL
 from .relative_entropy import RelativeEntropyIRL, hoeffding_epsilon
 from .states import STATE_COLUMNS, StrokeStates, stroke_states
@@ -14,6 +16,7 @@ from .windows import check_horizon, rally_neighbours, window_means, window_membe
 
 __all__ = [
     "MaxMarginGameIRL", "MaxMarginStateIRL", "RelativeEntropyIRL", "IRLResult", "FitWarning",
+    "infer", "make_estimator",
     "FeatureScale", "reward_cosine", "centre_cells", "hoeffding_epsilon",
     "ActionProposal", "PROPOSAL_PERCENTILES",
     "STATE_COLUMNS", "StrokeStates", "stroke_states",

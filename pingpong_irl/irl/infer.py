@@ -13,7 +13,8 @@ import pandas as pd
 from sklearn.base import clone
 
 from ..errors import FitError
-from .base import IRLEstimator, player_list, resolve_players
+from .base import IRLEstimator
+from .data import player_list, resolve_players
 from .max_margin import MaxMarginGameIRL, MaxMarginStateIRL
 from .relative_entropy import RelativeEntropyIRL
 

@@ -31,10 +31,10 @@ import numpy as np
 import pandas as pd
 from sklearn.neighbors import NearestNeighbors
 
-from ..errors import FitError
-from .base import (FitWarning, IRLEstimator, StrokeData, as_window_matrix, select_columns,
-                   warn_if_indistinguishable)
+from ..errors import FitError, FitWarning
+from .base import IRLEstimator, select_columns, warn_if_indistinguishable
 from .bootstrap import resample_groups
+from .data import StrokeData, as_window_matrix
 from .states import stroke_states
 
 DEFAULT_SOLVERS = ("CLARABEL", "SCS")
@@ -136,7 +136,8 @@ class MaxMarginGameIRL(IRLEstimator):
         weights = (margin if separated else 0.0) * np.asarray(w.value, dtype=float)
         if not separated:
             warnings.warn(f"MMG: no reward gives the experts' rallies a higher value than every baseline group's "
-                          f"(margin {margin:.3g} ≤ {MARGIN_TOLERANCE:g}): the weights are set to 0.", FitWarning, stacklevel=2)
+                          f"(margin {margin:.3g} ≤ {MARGIN_TOLERANCE:g}): the weights are set to 0.", FitWarning,
+                          stacklevel=2)
         return weights, {"solver": solver, "status": status, "iterations": _iterations(program),
                          "objective": margin, "margin": margin, "groups": groups, "n_groups": len(mu_other),
                          "ess": None, "gradient_norm": None}
@@ -177,7 +178,8 @@ class MaxMarginStateIRL(IRLEstimator):
         def build(rng):
             scale, keep = self._scale_and_select([expert, baseline], names)
             problem = _StateProblem(scale.transform(select_columns(expert, keep)), e_states,
-                                    scale.transform(select_columns(baseline, keep)), b_states, np.arange(len(expert)), len(expert) + np.arange(len(baseline)))
+                                    scale.transform(select_columns(baseline, keep)), b_states,
+                                    np.arange(len(expert)), len(expert) + np.arange(len(baseline)))
             warn_if_indistinguishable(problem.expert, problem.baseline, scale.names)
             return problem, scale, {"n_windows": len(expert), "n_baseline": len(baseline)}
 

@@ -38,13 +38,13 @@ from scipy.special import logsumexp
 from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
-from ..errors import FitError
+from ..errors import FitError, FitWarning
 from ..features import compute_features
 from ..strokes import validate_strokes
 from .alternatives import AlternativeSampler, proposal_for
-from .base import (FitWarning, IRLEstimator, StrokeData, as_window_matrix, player_list, select_columns,
-                   warn_if_indistinguishable)
+from .base import IRLEstimator, select_columns, warn_if_indistinguishable
 from .bootstrap import resample_groups
+from .data import StrokeData, as_window_matrix, player_list
 from .windows import window_means, window_members
 
 ESS_WARNING = 20.0
@@ -99,6 +99,7 @@ class RelativeEntropyIRL(IRLEstimator):
         alternatives of each of the n expert windows, ``valid`` (n, K) which are usable.
         """
         self._check_params()
+        self.sampler_ = None  # no strokes: nothing to draw held-out alternatives from
         sampled = self.alternatives == "sampled"
         expert, names = as_window_matrix(expert_windows, feature_names, "expert_windows")
         baseline, _ = as_window_matrix(baseline_windows, names, "baseline_windows", ndim=3 if sampled else 2)
