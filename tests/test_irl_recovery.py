@@ -86,3 +86,53 @@ def test_recovery_at_a_longer_horizon_keeps_the_direction(scenario):
     est = RelativeEntropyIRL(horizon=2, features=TOY_FEATURES, n_alternatives=16, random_state=0)
     assert _cosine(scenario, est.fit(scenario.strokes, "expert")) >= 0.8
     assert np.isfinite(est.diagnostics_["log_likelihood"])
+
+
+# --- on the simulator ------------------------------------------------------------------
+
+SIMULATED = """
+[simulation]
+seed = 22
+
+[[players]]
+id = "attacker"
+handedness = "right"
+horizon = 1
+rationality = 8.0
+execution_noise = 0.04
+max_speed = 24.0
+weights = { cell_long_bh = 0.8, cell_long_fh = 0.4, cell_short_mid = -0.5, opp_distance = 1.2, angle_elevation = -1.0, ball_speed = 0.05, won = 3.0, lost = -3.0 }
+
+[[players]]
+id = "feeder"
+horizon = 1
+rationality = 0.0
+execution_noise = 0.06
+
+[[matches]]
+players = ["attacker", "feeder"]
+rallies = 900
+"""
+
+
+@pytest.fixture(scope="module")
+def simulated():
+    import tomllib
+
+    from pingpong_irl.sim import parse_scenario, simulate
+
+    return simulate(parse_scenario(tomllib.loads(SIMULATED)), n_jobs=2)
+
+
+@pytest.mark.slow
+def test_re_sampled_recovers_a_simulated_players_reward(simulated):
+    # Measured: 1,796 attacker strokes, RE sampled (uniform elevation) 0.91, ballistic elevation 0.71,
+    # RE against the random feeder's windows 0.49, MMS 0.41, MMS soft 0.54, MMG 0.49.
+    truth = simulated.truth["players"]["attacker"]["weights"]
+    strokes = simulated.strokes
+    assert (strokes["hitter"] == "attacker").sum() <= 2000
+    est = RelativeEntropyIRL(horizon=1, random_state=0).fit(strokes, "attacker")
+    assert reward_cosine(truth, est.raw_weights_, est.feature_scale_["std"]) >= 0.85
+    players = RelativeEntropyIRL(horizon=1, alternatives="players").fit(strokes, "attacker")
+    assert reward_cosine(truth, players.raw_weights_, players.feature_scale_["std"]) < reward_cosine(
+        truth, est.raw_weights_, est.feature_scale_["std"])

@@ -21,9 +21,9 @@ hit position and receiver, and their features come from
 
 What an alternative leads to is not observed: whether it fails or wins and, for H > 1,
 the later strokes of its window are estimated by k-NN regression
-(:class:`~sklearn.neighbors.KNeighborsRegressor`) of the observed strokes' own outcomes
-and continuations on standardised (state, action) over every recorded stroke of the
-fit. The action is the launch, (speed, lateral angle, elevation) in the hitter's frame:
+(:class:`~sklearn.neighbors.KNeighborsRegressor`, k = √m by default over m strokes) of
+the observed strokes' own outcomes and continuations on standardised (state, action)
+over every recorded stroke of the fit. The action is the launch, (speed, lateral angle, elevation) in the hitter's frame:
 the bounce is an outcome of the launch, and a shot that failed has none. An
 alternative's ``won`` and ``lost`` are the estimated probabilities, its placement
 features (cells, edges, opponent, elbow) those of a ball landing at the drawn bounce
@@ -62,7 +62,8 @@ class ActionProposal:
     elevation_range: tuple[float, float]
     elevation: str = "uniform"
     topspin: float | None = None
-    """Ballistic topspin [rad/s]; None: each observed stroke's own (0 where spin is not recorded)."""
+    """Ballistic topspin [rad/s] of every shot; None: the observed stroke's topspin per unit of speed times
+    the shot's speed (players hit harder balls with more spin; 0 where spin is not recorded)."""
 
     def __post_init__(self):
         if self.elevation not in ("uniform", "ballistic"):
@@ -78,8 +79,12 @@ class ActionProposal:
         """Give the proposal as plain data, with the bounce region stated."""
         return {**asdict(self), "bounce_x_range": [0.0, HALF_LENGTH], "bounce_y_range": [-HALF_WIDTH, HALF_WIDTH]}
 
-    def sample(self, hit: np.ndarray, topspin: np.ndarray, k: int, rng: np.random.Generator) -> Shots:
-        """Draw ``k`` shots at each of n hits ((n, 3), hitter's frame); give them in the hitter's frame."""
+    def sample(self, hit: np.ndarray, spin_per_speed: np.ndarray, k: int, rng: np.random.Generator) -> Shots:
+        """Draw ``k`` shots at each of n hits ((n, 3), hitter's frame); give them in the hitter's frame.
+
+        ``spin_per_speed`` (n,) [rad/s per m/s] sets the ballistic shots' topspin unless
+        the proposal fixes ``topspin``.
+        """
         n = len(hit)
         bx, by = rng.uniform(0.0, HALF_LENGTH, (n, k)), rng.uniform(-HALF_WIDTH, HALF_WIDTH, (n, k))
         speed = rng.uniform(*self.speed_range, (n, k))
@@ -91,13 +96,16 @@ class ActionProposal:
             flat = speed * np.cos(elevation)
             v = np.stack([flat * run_x / norm, flat * run_y / norm, speed * np.sin(elevation)], axis=-1)
             return Shots(np.maximum(bx, 1e-9), by, v, np.ones((n, k), dtype=bool))
-        spin = np.broadcast_to(np.clip(topspin, *_TOPSPIN_LIMITS)[:, None], (n, k))
+        ratio = np.broadcast_to(np.asarray(spin_per_speed, dtype=float)[:, None], (n, k))
         hits = np.broadcast_to(hit[:, None, :], (n, k, 3))
         v = np.full((n, k, 3), np.nan)
         todo = np.ones((n, k), dtype=bool)
         for _ in range(BALLISTIC_REDRAWS):  # rounds of redrawing, each vectorised over the shots left
             rows = np.nonzero(todo)
-            shot = _ballistic(hits[rows], np.stack([bx[rows], by[rows]], -1), speed[rows], spin[rows])
+            spin = (np.full(len(rows[0]), self.topspin) if self.topspin is not None
+                    else ratio[rows] * speed[rows])
+            shot = _ballistic(hits[rows], np.stack([bx[rows], by[rows]], -1), speed[rows],
+                              np.clip(spin, *_TOPSPIN_LIMITS))
             done = np.isfinite(shot).all(axis=-1)
             v[rows[0][done], rows[1][done]] = shot[done]
             todo[rows[0][done], rows[1][done]] = False
@@ -148,12 +156,13 @@ class AlternativeSampler:
     requested stroke and which of them are usable.
     """
 
-    def __init__(self, proposal: ActionProposal, names, horizon: int, n_alternatives: int, k_neighbors: int):
+    def __init__(self, proposal: ActionProposal, names, horizon: int, n_alternatives: int,
+                 k_neighbors: int | None = None):
         self.proposal = proposal
         self.names = tuple(names)
         self.horizon = int(horizon)
         self.n_alternatives = int(n_alternatives)
-        self.k_neighbors = int(k_neighbors)
+        self.k_neighbors = k_neighbors
 
     def fit(self, strokes: pd.DataFrame, values: np.ndarray, members: np.ndarray, rows: np.ndarray):
         """Train on the strokes on ``rows`` (their features ``values`` and windows ``members``); give self."""
@@ -169,8 +178,10 @@ class AlternativeSampler:
         targets = np.column_stack([outcomes == OUTCOME_CODES["winner"], outcomes >= OUTCOME_CODES["net"]])
         if self._later:
             targets = np.hstack([targets, _later_sums(values, members, rows)])
-        k = min(self.k_neighbors, len(rows))
-        self._regressor = KNeighborsRegressor(n_neighbors=k).fit(inputs, targets.astype(float))
+        k = default_neighbours(len(rows)) if self.k_neighbors is None else int(self.k_neighbors)
+        self.k_used = min(k, len(rows))
+        self._regressor = KNeighborsRegressor(n_neighbors=self.k_used, algorithm="brute").fit(
+            inputs, targets.astype(float))
         return self
 
     def windows(self, strokes: pd.DataFrame, rows: np.ndarray, rng: np.random.Generator
@@ -180,7 +191,7 @@ class AlternativeSampler:
                    else np.full(len(rows), np.nan) for c in _STROKE_COLUMNS}
         sign = hitter_side_sign(columns["hit_x"], columns["vx"])
         hit = np.stack([sign * columns["hit_x"], sign * columns["hit_y"], columns["hit_z"]], axis=-1)
-        shots = self.proposal.sample(hit, self._topspin(columns), self.n_alternatives, rng)
+        shots = self.proposal.sample(hit, self._spin_per_speed(columns), self.n_alternatives, rng)
         s = sign[:, None]
         alt = {**{c: columns[c][:, None] for c in _STROKE_COLUMNS}, "vx": s * shots.velocity[..., 0],
                "vy": s * shots.velocity[..., 1], "vz": shots.velocity[..., 2], "bounce_x": s * shots.bounce_x,
@@ -207,18 +218,29 @@ class AlternativeSampler:
     def describe(self) -> dict:
         """Give the proposal and the regression's settings as plain data."""
         return {"proposal": self.proposal.to_dict(), "n_alternatives": self.n_alternatives,
-                "k_neighbors": self.k_neighbors, "action_columns": list(ACTION_COLUMNS),
+                "k_neighbors": self.k_used, "action_columns": list(ACTION_COLUMNS),
                 "regressed": ["won", "lost"] + (["later window strokes"] if self._later else []),
                 "state_columns": list(self.state_columns)}
 
-    def _topspin(self, columns: dict) -> np.ndarray:
-        n = len(columns["vx"])
-        if self.proposal.topspin is not None:
-            return np.full(n, self.proposal.topspin)
-        vx, vy = columns["vx"], columns["vy"]
-        norm = np.where(np.hypot(vx, vy) > 0, np.hypot(vx, vy), 1.0)
-        spin = -vy / norm * columns["spin_x"] + vx / norm * columns["spin_y"]
-        return np.where(np.isfinite(spin), spin, 0.0)
+    def _spin_per_speed(self, columns: dict) -> np.ndarray:
+        """Give each observed stroke's topspin [rad/s] per m/s of speed (0 where spin is not recorded)."""
+        vx, vy, vz = columns["vx"], columns["vy"], columns["vz"]
+        flat = np.hypot(vx, vy)
+        norm = np.where(flat > 0, flat, 1.0)
+        topspin = -vy / norm * columns["spin_x"] + vx / norm * columns["spin_y"]
+        speed = np.sqrt(flat * flat + vz * vz)
+        ratio = np.divide(topspin, speed, out=np.zeros_like(speed), where=speed > 0)
+        return np.where(np.isfinite(ratio), ratio, 0.0)
+
+
+def default_neighbours(m: int) -> int:
+    """Give the default k of the k-NN regression over m recorded strokes: √m, at least 10.
+
+    Outcomes are rare and binary: on a simulated expert (about 4,000 strokes) the
+    recovered reward's cosine rose from 0.64 (k = 3) and 0.82 (k = 10) to 0.87–0.88 for
+    k between 30 and 200; √m sits in that plateau.
+    """
+    return max(10, int(round(np.sqrt(m))))
 
 
 def observed_actions(strokes: pd.DataFrame) -> np.ndarray:
@@ -246,7 +268,7 @@ def _later_sums(values: np.ndarray, members: np.ndarray, rows: np.ndarray) -> np
     return np.hstack([total, present.sum(axis=1, keepdims=True).astype(float)])
 
 
-_STROKE_COLUMNS = ("hit_x", "hit_y", "hit_z", "vx", "vy", "spin_x", "spin_y", "receiver_x", "receiver_y",
+_STROKE_COLUMNS = ("hit_x", "hit_y", "hit_z", "vx", "vy", "vz", "spin_x", "spin_y", "receiver_x", "receiver_y",
                    "receiver_vy", "receiver_elbow_y")
 
 

@@ -59,7 +59,7 @@ class RelativeEntropyIRL(IRLEstimator):
     ``alternatives`` 'sampled' (K = ``n_alternatives`` proposals per expert stroke, see
     :mod:`pingpong_irl.irl.alternatives`; ``elevation``, ``speed_range``,
     ``elevation_range``, ``topspin`` set the proposal, ``k_neighbors`` the k-NN
-    regression) or 'players'. ``epsilon`` (std units; scalar or one per feature)
+    regression, default √m over the m strokes it learns from) or 'players'. ``epsilon`` (std units; scalar or one per feature)
     overrides Hoeffding's bound at confidence 1 − ``delta``.
     """
 
@@ -67,7 +67,7 @@ class RelativeEntropyIRL(IRLEstimator):
     _needs_baseline = False  # checked per variant: 'players' needs one
 
     def __init__(self, horizon=3, features=None, alternatives="sampled", n_alternatives=32, epsilon=None,
-                 delta=0.05, k_neighbors=10, elevation="uniform", speed_range=None, elevation_range=None,
+                 delta=0.05, k_neighbors=None, elevation="uniform", speed_range=None, elevation_range=None,
                  topspin=None, max_iter=1000, standardise=True, bootstrap=0, n_jobs=None, random_state=None):
         self.horizon = horizon
         self.features = features
