@@ -19,7 +19,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 import pandas as pd
-from sklearn.base import BaseEstimator
+from sklearn.base import BaseEstimator, clone
 from sklearn.utils.validation import check_is_fitted
 
 from ..errors import FitError, FitWarning
@@ -132,6 +132,12 @@ def centre_cells(raw: pd.Series) -> pd.Series:
     if "lost" in out.index:
         out["lost"] -= shift
     return out
+
+
+def reported_weights(w_std: np.ndarray, scale: FeatureScale) -> tuple[pd.Series, pd.Series]:
+    """Give (raw, per-std) weights of a solution in the standardised space, cells centred in raw units."""
+    raw = centre_cells(pd.Series(np.asarray(w_std, dtype=float) / scale.std, index=list(scale.names)))
+    return raw, raw * scale.std
 
 
 def reward_cosine(w_true: Mapping[str, float] | pd.Series, w_est: Mapping[str, float] | pd.Series,
@@ -274,15 +280,12 @@ class IRLEstimator(BaseEstimator):
         from .bootstrap import bootstrap_weights, percentile_interval
 
         w_std, diagnostics = self._solve(problem, rng)
-        raw = centre_cells(pd.Series(w_std / scale.std, index=list(scale.names)))
-        per_std = raw * scale.std
+        raw, per_std = reported_weights(w_std, scale)
         ci = None
         n_boot = int(self.bootstrap or 0)
         if n_boot > 0:
-            samples = bootstrap_weights(self, problem, n_boot, rng, self.n_jobs)
-            samples = np.stack([centre_cells(pd.Series(s / scale.std, index=per_std.index)).to_numpy() * scale.std
-                                for s in samples])
-            ci = percentile_interval(samples, per_std.index)
+            samples = bootstrap_weights(clone(self), problem, n_boot, rng, self.n_jobs)
+            ci = percentile_interval(np.stack([reported_weights(s, scale)[1] for s in samples]), per_std.index)
             diagnostics["bootstrap"] = n_boot
         messages = [str(w.message) for w in notes if issubclass(w.category, FitWarning)]
         diagnostics = {"method": self.method, "variant": self._variant(), **diagnostics, **info,
@@ -325,8 +328,7 @@ class IRLEstimator(BaseEstimator):
         return scale.select([full.names[i] for i in keep]), keep
 
 
-def warn_if_indistinguishable(expert: np.ndarray, baseline: np.ndarray, names, z_critical: float | None = None
-                              ) -> float:
+def warn_if_indistinguishable(expert: np.ndarray, baseline: np.ndarray, z_critical: float | None = None) -> float:
     """Warn when no feature's mean differs between expert and baseline rows beyond chance; give max |z|.
 
     Welch's z of each feature's mean difference, against a two-sided 5 % level with a

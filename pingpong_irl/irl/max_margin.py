@@ -81,7 +81,7 @@ class MaxMarginGameIRL(IRLEstimator):
             problem = _GameProblem(scale.transform(select_columns(expert, keep)),
                                    scale.transform(select_columns(baseline, keep)), players,
                                    np.arange(len(expert)), len(expert) + np.arange(len(baseline)))
-            warn_if_indistinguishable(problem.expert, problem.baseline, scale.names)
+            warn_if_indistinguishable(problem.expert, problem.baseline)
             return problem, scale, {"n_windows": len(expert), "n_baseline": len(baseline)}
 
         self._fit_arrays(build)
@@ -108,7 +108,7 @@ class MaxMarginGameIRL(IRLEstimator):
         if len(problem.expert) < 1 or len(problem.baseline) < 2:
             raise FitError(f"strokes: {len(problem.expert)} expert and {len(problem.baseline)} baseline rallies "
                            f"with complete features; expected at least 1 and 2.")
-        warn_if_indistinguishable(problem.expert, problem.baseline, scale.names)
+        warn_if_indistinguishable(problem.expert, problem.baseline)
         return problem, scale, {"n_windows": len(problem.expert), "n_baseline": len(problem.baseline)}
 
     def _solve(self, problem: _GameProblem, rng):
@@ -180,7 +180,7 @@ class MaxMarginStateIRL(IRLEstimator):
             problem = _StateProblem(scale.transform(select_columns(expert, keep)), e_states,
                                     scale.transform(select_columns(baseline, keep)), b_states,
                                     np.arange(len(expert)), len(expert) + np.arange(len(baseline)))
-            warn_if_indistinguishable(problem.expert, problem.baseline, scale.names)
+            warn_if_indistinguishable(problem.expert, problem.baseline)
             return problem, scale, {"n_windows": len(expert), "n_baseline": len(baseline)}
 
         self._check_params(len(baseline))
@@ -214,7 +214,7 @@ class MaxMarginStateIRL(IRLEstimator):
                                 scale.transform(windows[data.baseline_rows]),
                                 states.standardised(state_scale, data.baseline_rows),
                                 data.rally[data.expert_rows], data.rally[data.baseline_rows])
-        warn_if_indistinguishable(problem.expert, problem.baseline, scale.names)
+        warn_if_indistinguishable(problem.expert, problem.baseline)
         info = {"n_windows": len(data.expert_rows), "n_baseline": len(data.baseline_rows),
                 "states": states.report()}
         return problem, scale, info

@@ -119,7 +119,7 @@ class RelativeEntropyIRL(IRLEstimator):
                 problem = _PlayersProblem(observed, samples,
                                           _importance(importance_weights, len(baseline)), groups,
                                           len(expert) + np.arange(len(baseline)))
-                warn_if_indistinguishable(problem.expert, problem.baseline, scale.names)
+                warn_if_indistinguishable(problem.expert, problem.baseline)
             return problem, scale, {"n_windows": len(expert), "n_baseline": int(np.prod(baseline.shape[:-1]))}
 
         self._fit_arrays(build)
@@ -193,7 +193,7 @@ class RelativeEntropyIRL(IRLEstimator):
                                       scale.transform(windows[data.baseline_rows]),
                                       _importance(None, len(data.baseline_rows)), data.rally[data.expert_rows],
                                       data.rally[data.baseline_rows])
-            warn_if_indistinguishable(problem.expert, problem.baseline, scale.names)
+            warn_if_indistinguishable(problem.expert, problem.baseline)
             self.sampler_ = None
             return problem, scale, {**info, "n_baseline": len(data.baseline_rows)}
         proposal = proposal_for(data.strokes, rows, self.elevation, self.speed_range, self.elevation_range,
