@@ -253,7 +253,10 @@ class RelativeEntropyIRL(IRLEstimator):
 
     def _epsilon(self, problem, d: int) -> np.ndarray:
         if self.epsilon is not None:
-            return np.broadcast_to(np.asarray(self.epsilon, dtype=float), (d,)).copy()
+            given = np.asarray(self.epsilon, dtype=float)
+            if given.ndim > 1 or given.size not in (1, d):
+                raise FitError(f"epsilon: expected one number or one per fitted feature ({d}), got {given.size}.")
+            return np.broadcast_to(given, (d,)).copy()
         return hoeffding_epsilon(problem.value_range(), problem.n_observed, float(self.delta))
 
 
