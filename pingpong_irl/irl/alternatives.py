@@ -21,10 +21,11 @@ hit position and receiver, and their features come from
 
 What an alternative leads to is not observed: whether it fails or wins and, for H > 1,
 the later strokes of its window are estimated by k-NN regression
-(:class:`~sklearn.neighbors.KNeighborsRegressor`, k = √m by default over m strokes) of
-the observed strokes' own outcomes and continuations on standardised (state, action)
-over every recorded stroke of the fit. The action is the launch, (speed, lateral angle, elevation) in the hitter's frame:
-the bounce is an outcome of the launch, and a shot that failed has none. An
+(:class:`~sklearn.neighbors.KNeighborsRegressor`, k = √m within [10, 30] over m
+strokes) of the observed strokes' own outcomes and continuations on standardised
+(state, action) over every recorded stroke of the fit. The action is the launch (speed,
+lateral angle, elevation) in the hitter's frame: the bounce is an outcome of the launch,
+and a shot that failed has none. An
 alternative's ``won`` and ``lost`` are the estimated probabilities, its placement
 features (cells, edges, opponent, elbow) those of a ball landing at the drawn bounce
 weighted by the estimated probability that it does not fail (a failed ball has no
@@ -234,13 +235,14 @@ class AlternativeSampler:
 
 
 def default_neighbours(m: int) -> int:
-    """Give the default k of the k-NN regression over m recorded strokes: √m, at least 10.
+    """Give the default k of the k-NN regression over m recorded strokes: √m, within [10, 30].
 
     Outcomes are rare and binary: on a simulated expert (about 4,000 strokes) the
-    recovered reward's cosine rose from 0.64 (k = 3) and 0.82 (k = 10) to 0.87–0.88 for
-    k between 30 and 200; √m sits in that plateau.
+    recovered reward's cosine rose from 0.64 (k = 3) and 0.82 (k = 10) to 0.87 (k = 30)
+    and 0.88 (k = 50 to 200), while the regression's time roughly doubled from k = 10 to
+    30 and again to 50.
     """
-    return max(10, int(round(np.sqrt(m))))
+    return int(np.clip(round(np.sqrt(m)), 10, 30))
 
 
 def observed_actions(strokes: pd.DataFrame) -> np.ndarray:
