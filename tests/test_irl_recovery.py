@@ -126,8 +126,8 @@ def simulated():
 
 @pytest.mark.slow
 def test_re_sampled_recovers_a_simulated_players_reward(simulated):
-    # Measured: 1,858 attacker strokes, RE sampled (uniform elevation) 0.91, ballistic elevation 0.70,
-    # RE against the random feeder's windows 0.55, MMS 0.43, MMS soft 0.24, MMG 0.52.
+    # Measured: 1,858 attacker strokes, RE sampled (uniform elevation) 0.92, ballistic elevation 0.76,
+    # RE against the random feeder's windows 0.55, MMS 0.43, MMS soft 0.24, MMG 0.49.
     truth = simulated.truth["players"]["attacker"]["weights"]
     strokes = simulated.strokes
     assert (strokes["hitter"] == "attacker").sum() <= 2000

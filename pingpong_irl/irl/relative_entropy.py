@@ -59,7 +59,7 @@ class RelativeEntropyIRL(IRLEstimator):
     ``alternatives`` 'sampled' (K = ``n_alternatives`` proposals per expert stroke, see
     :mod:`pingpong_irl.irl.alternatives`; ``elevation``, ``speed_range``,
     ``elevation_range``, ``topspin`` set the proposal, ``k_neighbors`` the k-NN
-    regression, default √m within [10, 30] over the m strokes it learns from) or
+    regression, default √m within [10, 100] over the m strokes it learns from) or
     'players'. ``epsilon`` (std units; scalar or one per feature) overrides Hoeffding's
     bound at confidence 1 − ``delta``.
     """
