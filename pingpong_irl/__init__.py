@@ -17,6 +17,8 @@ from .features import (CELL_FEATURES, FEATURE_NAMES, FEATURES, FeatureInfo, Stro
 from .irl import (IRLResult, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL,
                   reward_cosine, stroke_states)
 from .irl.windows import window_means, window_members, window_table
+from .loaders import (LoadReport, LoadResult, fetch_lyon, fetch_openttgames, fetch_palsim, fetch_sony_ace,
+                      fetch_tt3d, load, load_lyon, load_openttgames, load_palsim, load_sony_ace, load_tt3d)
 from .strokes import (OPTIONAL_COLUMNS, OUTCOMES, REQUIRED_COLUMNS, read_metadata, read_strokes,
                       validate_strokes, write_strokes)
 from .table import half_turn, to_hitter_frame
@@ -33,4 +35,6 @@ __all__ = [
     "MaxMarginGameIRL", "MaxMarginStateIRL", "RelativeEntropyIRL", "IRLResult", "FitWarning",
     "reward_cosine", "stroke_states",
     "half_turn", "to_hitter_frame",
+    "load", "LoadReport", "LoadResult", "load_sony_ace", "load_lyon", "load_tt3d", "load_palsim",
+    "load_openttgames", "fetch_sony_ace", "fetch_lyon", "fetch_tt3d", "fetch_palsim", "fetch_openttgames",
 ]
