@@ -48,6 +48,20 @@ def synthetic_windows(n_expert: int, n_baseline: int, rng: np.random.Generator) 
     return rng.normal(size=(n_expert, D)) + shift, rng.normal(size=(n_baseline, D))
 
 
+def streaming_partition(samples: np.ndarray, theta: np.ndarray) -> tuple[float, float, np.ndarray]:
+    """Give (max score, Σ exp(score − max), Σ exp(score − max) · F), one sample at a time."""
+    top, total, weighted = -math.inf, 0.0, np.zeros(len(theta))
+    for row in samples:  # the straightforward loop: a streaming log-sum-exp
+        score = float(row @ theta)
+        if score > top:
+            scale = math.exp(top - score) if top > -math.inf else 0.0
+            total, weighted, top = total * scale, weighted * scale, score
+        w = math.exp(score - top)
+        total += w
+        weighted += w * row
+    return top, total, weighted
+
+
 def reference_players_dual(expert: np.ndarray, baseline: np.ndarray, epsilon: np.ndarray):
     """Give the negative RE dual and its gradient in x = [θ⁺, θ⁻], one baseline sample at a time."""
     observed = expert.mean(axis=0)
@@ -55,15 +69,7 @@ def reference_players_dual(expert: np.ndarray, baseline: np.ndarray, epsilon: np
 
     def value_and_gradient(x):
         theta = x[:d] - x[d:]
-        top, total, weighted = -math.inf, 0.0, np.zeros(d)
-        for row in baseline:  # the straightforward loop: a streaming log-sum-exp
-            score = float(row @ theta)
-            if score > top:
-                scale = math.exp(top - score) if top > -math.inf else 0.0
-                total, weighted, top = total * scale, weighted * scale, score
-            w = math.exp(score - top)
-            total += w
-            weighted += w * row
+        top, total, weighted = streaming_partition(baseline, theta)
         log_z = top + math.log(total) - math.log(len(baseline))
         g = observed - weighted / total
         value = -(theta @ observed - log_z) + epsilon @ (x[:d] + x[d:])
@@ -81,15 +87,7 @@ def reference_sampled_dual(candidates: np.ndarray, epsilon: np.ndarray):
         theta = x[:d] - x[d:]
         log_z_sum, expected = 0.0, np.zeros(d)
         for block in candidates:  # the straightforward loops: over expert strokes, then their candidates
-            top, total, weighted = -math.inf, 0.0, np.zeros(d)
-            for row in block:
-                score = float(row @ theta)
-                if score > top:
-                    scale = math.exp(top - score) if top > -math.inf else 0.0
-                    total, weighted, top = total * scale, weighted * scale, score
-                w = math.exp(score - top)
-                total += w
-                weighted += w * row
+            top, total, weighted = streaming_partition(block, theta)
             log_z_sum += top + math.log(total) - math.log(k)
             expected += weighted / total
         g = observed - expected / n
