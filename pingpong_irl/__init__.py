@@ -10,10 +10,12 @@ try:
 except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0"
 
-from .errors import (FeatureError, FitError, LoaderError, OutputError, PingPongIRLError,
+from .errors import (FeatureError, FitError, FitWarning, LoaderError, OutputError, PingPongIRLError,
                      ScenarioError, StrokeTableError)
 from .features import (CELL_FEATURES, FEATURE_NAMES, FEATURES, FeatureInfo, StrokeFeatures,
                        compute_features, feature_table)
+from .irl import (IRLResult, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL,
+                  reward_cosine, stroke_states)
 from .irl.windows import window_means, window_members, window_table
 from .loaders import (LoadReport, LoadResult, fetch_lyon, fetch_openttgames, fetch_palsim, fetch_sony_ace,
                       fetch_tt3d, load, load_lyon, load_openttgames, load_palsim, load_sony_ace, load_tt3d)
@@ -30,6 +32,8 @@ __all__ = [
     "FEATURES", "FEATURE_NAMES", "CELL_FEATURES", "FeatureInfo", "StrokeFeatures",
     "compute_features", "feature_table",
     "window_members", "window_means", "window_table",
+    "MaxMarginGameIRL", "MaxMarginStateIRL", "RelativeEntropyIRL", "IRLResult", "FitWarning",
+    "reward_cosine", "stroke_states",
     "half_turn", "to_hitter_frame",
     "load", "LoadReport", "LoadResult", "load_sony_ace", "load_lyon", "load_tt3d", "load_palsim",
     "load_openttgames", "fetch_sony_ace", "fetch_lyon", "fetch_tt3d", "fetch_palsim", "fetch_openttgames",
