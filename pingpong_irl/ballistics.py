@@ -120,6 +120,10 @@ class Launch:
     """A trajectory reaches the target (it may still hit the net: see ``net_clearance``)."""
 
 
+TABLE_VERSION = 1
+"""Version of the launch table's grids and method (part of its cache key)."""
+
+
 @dataclass(frozen=True)
 class LaunchTable:
     """Elevation, flight time and landing velocity of flat shots on a grid (speed, distance, drop, topspin).
@@ -248,7 +252,33 @@ def _net_clearance(hit: np.ndarray, target: np.ndarray, distance: np.ndarray, el
 
 @lru_cache(maxsize=1)
 def launch_table() -> LaunchTable:
-    """Give the launch table (built on first use, about a second; cached for the process)."""
+    """Give the launch table: built on first use (about 3 s) and kept on disk for later processes.
+
+    The disk cache (``joblib.Memory`` in ``$PINGPONG_IRL_CACHE``, default
+    ``~/.cache/pingpong-irl``) is keyed on this module's constants, so changing one
+    rebuilds it; parallel workers of a simulation then load it in milliseconds.
+    """
+    constants = (DRAG_FACTOR, MAGNUS_FACTOR, GRAVITY, BALL_RADIUS, TABLE_VERSION)
+    return _table_memory().cache(_build_launch_table)(constants)
+
+
+def _table_memory():
+    """Give the disk cache of the launch table (no caching where the directory cannot be made)."""
+    import os
+    from pathlib import Path
+
+    from joblib import Memory
+
+    location = Path(os.environ.get("PINGPONG_IRL_CACHE", Path.home() / ".cache" / "pingpong-irl"))
+    try:
+        location.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return Memory(location=None, verbose=0)
+    return Memory(location=location, verbose=0)
+
+
+def _build_launch_table(constants: tuple) -> LaunchTable:
+    """Build the launch table by integrating the flight model (``constants`` only key the cache)."""
     speeds = np.arange(1.0, 41.0, 1.0)
     elevations = np.linspace(-1.45, 1.3, 111)
     topspins = np.arange(-200.0, 301.0, 50.0)

@@ -37,8 +37,10 @@ ACTION_FEATURES = ("ball_speed", "angle_lateral", "angle_elevation", "smash")
 MAX_TOPSPIN = 300.0
 HIGH_BALL = 0.3
 """Height [m] above the table from which a ball can be hit down hard without extra risk."""
-SIGMA_POINTS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
-"""Directions of the four sigma points of a round Gaussian target error (scaled by √2 σ)."""
+SIGMA_POINTS = np.sqrt(2.0) * np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+"""Four sigma points (in units of σ) with the mean and covariance of a round Gaussian target error."""
+LATERAL_SIGMA_POINTS = np.array([[0.0, 1.0], [0.0, -1.0]])
+"""Two sigma points with the lateral error's variance only: cheaper, for later planned shots."""
 RETURN_SPREAD = 0.75
 RETURN_FAILURE = 0.09
 """Share of returns a comfortable receiver with 5 cm execution noise puts into the net or out."""
@@ -235,7 +237,7 @@ def shots_to(situation: Situation, target_x: np.ndarray, target_y: np.ndarray, s
 
 
 def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: PlayerProfile,
-           look_ahead: bool = True) -> Outlook:
+           look_ahead: bool = True, sigma_points: np.ndarray | None = None) -> Outlook:
     """Give the expected features, reward and (with ``look_ahead``) next situation of every candidate shot."""
     sx = lambda a: np.asarray(a)[..., None]  # noqa: E731  (situation fields against candidates)
     hit_x, hit_y, hit_z = sx(situation.hit_x), sx(situation.hit_y), sx(situation.hit_z)
@@ -259,7 +261,8 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
     # The ball where the receiver meets it, and the receiver's footwork, averaged over the
     # hitter's own target error (four sigma points with the error's mean and covariance).
     heading = np.arctan2(ty - hit_y, tx - hit_x)
-    spread = np.sqrt(2.0) * sigma[..., None, None] * SIGMA_POINTS
+    points = SIGMA_POINTS if sigma_points is None else sigma_points
+    spread = sigma[..., None, None] * points
     px, py = tx[..., None] + spread[..., 0], ty[..., None] + spread[..., 1]
     ball = hitting_point(px, py, heading[..., None], shots.landing_velocity[..., None, :],
                          shots.spin[..., None, :], receiver.depth)
@@ -331,7 +334,7 @@ def _value(outlook: Outlook, earlier: np.ndarray, level: int, hitter: PlayerProf
     nxt = outlook.next
     tx, ty, speed = lookahead_targets(hitter, (*outlook.gain.shape, count), nxt.comfort)
     shots = shots_to(nxt, tx, ty, speed, hitter)
-    later = assess(nxt, shots, hitter, receiver, look_ahead=level + 1 < horizon)
+    later = assess(nxt, shots, hitter, receiver, look_ahead=level + 1 < horizon, sigma_points=LATERAL_SIGMA_POINTS)
     carried = earlier + outlook.kept
     later_values = _value(later, carried[..., None], level + 1, hitter, receiver, rng, n_lookahead)
     expected = _softmax_expectation(np.where(shots.feasible, later_values, -np.inf), hitter.rationality)

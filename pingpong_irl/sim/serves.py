@@ -7,6 +7,8 @@ rigid-ball bounce model. Everything is in the server's frame (server at x < 0).
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ..ballistics import BALL_RADIUS, landing, launch, table_bounce
@@ -19,8 +21,10 @@ SERVE_HEIGHT = 0.3
 SERVE_DEPTH = 0.1
 """How far behind the end line [m] the ball is struck."""
 MAX_SERVE_SPEED = 11.0
-SERVE_DRAWS = 6
-"""Serves drawn per candidate kept (about one random serve in five is good)."""
+POOL_DRAWS = 4000
+"""Random serves drawn for a server's pool (about one in five reaches the receiver's half legally)."""
+POOL_SEED = 20_14
+"""Seed of the stream the serve pools are drawn from (fixed: pools are part of the simulator)."""
 SERVE_SPIN = 150.0
 """Largest topspin or backspin [rad/s] of a serve."""
 
@@ -80,18 +84,35 @@ def _second_flight_clearance(start: np.ndarray, velocity: np.ndarray, bounce: np
 
 def choose_serve(server: PlayerProfile, receiver: PlayerProfile, receiver_y: float, rng: np.random.Generator,
                  n_candidates: int, n_lookahead: tuple[int, ...]):
-    """Decide a serve as any other shot: candidates valued by the server's window, drawn by softmax."""
+    """Decide a serve as any other shot: candidates valued by the server's window, drawn by softmax.
+
+    The candidates are drawn from the server's pool of serves that work (see
+    :func:`serve_pool`); their flights do not depend on the rally.
+    """
     from .planning import _draw, window_values
 
     situation = serve_situation(server, receiver_y)
-    # Most random serves miss (net or long): draw several times more and keep the first that work.
-    first_x, first_y, speed, topspin = sample_serves(rng, server, SERVE_DRAWS * n_candidates)
-    shots = serve_shots(situation, first_x, first_y, speed, topspin)
-    keep = np.flatnonzero(shots.feasible)[:n_candidates]
-    if keep.size == 0:
-        keep = np.arange(n_candidates)
-    first_x, first_y = first_x[keep], first_y[keep]
-    shots = Shots(*(getattr(shots, f)[keep] for f in Shots.__dataclass_fields__))
+    pool_first, pool = serve_pool(server.forehand, server.min_speed, server.max_speed)
+    keep = rng.choice(len(pool.speed), size=min(n_candidates, len(pool.speed)), replace=False)
+    shots = Shots(*(getattr(pool, f)[keep] for f in Shots.__dataclass_fields__))
     values, outlook = window_values(situation, shots, server, receiver, rng, n_lookahead)
     choice = _draw(situation, shots, values, outlook, server.rationality, rng)
-    return choice, (first_x[choice.index], first_y[choice.index])
+    first = pool_first[keep[choice.index]]
+    return choice, (first[0], first[1])
+
+
+@lru_cache(maxsize=32)
+def serve_pool(forehand: float, min_speed: float, max_speed: float) -> tuple[np.ndarray, Shots]:
+    """Give (first bounces (m, 2), serves) of a pool of serves that reach the receiver's half legally.
+
+    Drawn once per server kind from a fixed stream (:data:`POOL_DRAWS` serves, about one
+    in five works); a rally's candidates are drawn from the pool with the rally's stream.
+    """
+    server = PlayerProfile("server", handedness="right" if forehand > 0 else "left",
+                           min_speed=min_speed, max_speed=max_speed)
+    situation = serve_situation(server, 0.0)
+    first_x, first_y, speed, topspin = sample_serves(np.random.default_rng(POOL_SEED), server, POOL_DRAWS)
+    shots = serve_shots(situation, first_x, first_y, speed, topspin)
+    keep = np.flatnonzero(shots.feasible)
+    return (np.stack([first_x[keep], first_y[keep]], axis=-1),
+            Shots(*(getattr(shots, f)[keep] for f in Shots.__dataclass_fields__)))

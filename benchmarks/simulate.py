@@ -1,0 +1,105 @@
+"""Benchmark: simulated strokes per second per core, with planning at H = 1, 2, 3 and physics only.
+
+Prints JSON:
+
+* ``planning``: end-to-end strokes per CPU second of one process (rallies between two
+  players of horizon H, everything included: planning, physics, footwork, the table);
+* ``physics_only``: the same run's H = 3 strokes flown again by the engine alone (hit to
+  the receiver's stance line), strokes per CPU second;
+* ``bare_pymunk``: the bare pymunk step rate for those flights' own step schedules, the
+  ceiling any pymunk engine could reach;
+* ``parallel``: wall-clock speed-up of ``n_jobs=2`` over one process on the same scenario.
+
+    python benchmarks/simulate.py [--rallies 60] [--parallel-rallies 120]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pingpong_irl.ballistics import launch_table
+from pingpong_irl.sim import BallState, PhysicsSettings, fly, parse_scenario, simulate
+from pingpong_irl.table import HALF_LENGTH
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from physics import bare_seconds  # noqa: E402  (the physics benchmark's bare-step timer)
+
+WEIGHTS = {"won": 3.0, "lost": -3.0, "opp_distance": 0.5, "cell_long_bh": 0.5}
+TARGET_H3 = 200.0
+
+
+def scenario(horizon: int, rallies: int, seed: int = 1):
+    """Give a scenario of two players of the same horizon playing ``rallies`` rallies."""
+    return parse_scenario({
+        "simulation": {"seed": seed},
+        "players": [{"id": "a", "horizon": horizon, "weights": WEIGHTS},
+                    {"id": "b", "horizon": horizon, "weights": WEIGHTS}],
+        "matches": [{"players": ["a", "b"], "rallies": rallies}]})
+
+
+def per_core_rate(horizon: int, rallies: int) -> tuple[float, object]:
+    """Give (strokes per CPU second, strokes) of a one-process run."""
+    start = time.process_time()
+    result = simulate(scenario(horizon, rallies))
+    return len(result.strokes) / (time.process_time() - start), result.strokes
+
+
+def physics_only(strokes) -> dict:
+    """Fly the recorded strokes again with the engine alone and with bare pymunk steps."""
+    settings = PhysicsSettings()
+    starts = [BallState(0.0, r.hit_x, r.hit_y, r.hit_z, r.vx, r.vy, r.vz, r.spin_x, r.spin_y, r.spin_z)
+              for r in strokes.itertuples()]
+    lines = [-np.sign(s.x) * (HALF_LENGTH + 0.6) for s in starts]
+    begin = time.process_time()
+    flights = [fly(s, line, settings=settings, record=True) for s, line in zip(starts, lines)]
+    engine = time.process_time() - begin
+    schedules = [np.diff(f.track[:, 0]) for f in flights]
+    bare = bare_seconds(starts, schedules, settings)
+    steps = sum(len(s) for s in schedules)
+    return {"strokes_per_s": round(len(starts) / engine), "steps_per_flight": round(steps / len(starts), 1),
+            "bare_pymunk_steps_per_s": round(steps / bare), "bare_pymunk_flights_per_s": round(len(starts) / bare)}
+
+
+def parallel_speedup(rallies: int) -> dict:
+    """Give the wall-clock times of one and two processes on the same H = 2 scenario."""
+    times = {}
+    for jobs in (1, 2):
+        begin = time.perf_counter()
+        simulate(scenario(2, rallies), n_jobs=jobs)
+        times[jobs] = time.perf_counter() - begin
+    return {"one_process_s": round(times[1], 2), "two_processes_s": round(times[2], 2),
+            "speedup": round(times[1] / times[2], 2)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rallies", type=int, default=60)
+    parser.add_argument("--parallel-rallies", type=int, default=120)
+    args = parser.parse_args()
+    launch_table()  # built once per process (about 3 s); not part of any rate
+    rates, strokes = {}, None
+    for horizon in (1, 2, 3):
+        rate, strokes = per_core_rate(horizon, args.rallies)
+        rates[f"H{horizon}"] = round(rate)
+    print(json.dumps({
+        "benchmark": "simulate",
+        "rallies_per_run": args.rallies,
+        "planning_strokes_per_s_per_core": rates,
+        "physics_only": physics_only(strokes),
+        "parallel": parallel_speedup(args.parallel_rallies),
+        "target_h3_strokes_per_s": TARGET_H3,
+        "meets_target": bool(rates["H3"] >= TARGET_H3),
+        "cpus": os.cpu_count(),
+        "load_average": [round(v, 2) for v in os.getloadavg()],
+    }, indent=2))
+
+
+if __name__ == "__main__":
+    main()
