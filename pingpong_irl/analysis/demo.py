@@ -1,33 +1,158 @@
-"""The main job (``pingpong-irl demo``): the toolkit end to end on a built-in example."""
+"""The main job (``pingpong-irl demo``): the toolkit end to end on the built-in paper-like study.
+
+It simulates ``simulator/paper.toml`` (two skilled players who plan three shots ahead,
+five naive ones, one skilled opponent, a random player), then asks the questions the
+toolkit is for and checks every answer against the simulation's truth:
+
+* what each expert tries to achieve: RE with sampled alternatives per expert, and the
+  expert-versus-naive rewards of MMG, MMS and RE, for horizons 1–3, each compared with
+  the true reward (cosine of standardised, cell-centred weights);
+* how far ahead each player plans: held-out log-likelihood of its shots (RE sampled,
+  fitted on half the rallies, scored on the other half) for H = 1, 2, 3;
+* expert or novice: the reward difference between experts' and naive players' strokes
+  under the learned reward (the source study's measure).
+"""
 
 from __future__ import annotations
 
-import json
+import os
 from pathlib import Path
+from typing import Any
 
-from ..features import compute_features
-from ..fileio import atomic_output, write_json
-from ..strokes import write_parquet, write_strokes
-from ..testing import synthetic_strokes
+import numpy as np
+import pandas as pd
+
+from ..errors import ScenarioError
+from ..fileio import atomic_output, check_output_path, write_json
+from ..irl import RelativeEntropyIRL, make_estimator, reward_cosine
+from ..sim import load_scenario, simulate, truth_path
+from ..strokes import write_strokes
+
+SCENARIO = Path(__file__).resolve().parents[2] / "simulator" / "paper.toml"
+"""The built-in scenario (in the source tree beside the package)."""
+HORIZONS = (1, 2, 3)
+METHODS = ("re", "mms", "mmg")
 
 
-def run_demo(out_dir: str | Path, *, seed: int | None = None, force: bool = False,
-             progress: bool = True) -> str:
-    """Run the demo into ``out_dir`` and give a human-readable summary.
-
-    Until the simulator lands this runs what exists: a synthetic stroke sample and its
-    documented features.
-    """
+def run_demo(out_dir: str | Path, *, seed: int | None = None, force: bool = False, progress: bool = True,
+             scenario_path: str | Path | None = None) -> str:
+    """Run the demo into ``out_dir`` and give a human-readable summary (also written as summary.txt)."""
     out = Path(out_dir)
+    path = Path(scenario_path) if scenario_path else SCENARIO
+    if not path.is_file():
+        raise ScenarioError(f"{path}: the built-in scenario is not there; expected a source checkout "
+                            f"(the demo reads simulator/paper.toml).")
+    outputs = [out / "strokes.parquet", truth_path(out / "strokes.parquet"), out / "summary.json",
+               out / "summary.txt"]
+    for output in outputs:
+        check_output_path(output, force=force)
+    scenario = load_scenario(path)
+    result = simulate(scenario, seed=seed, n_jobs=min(2, os.cpu_count() or 1), progress=progress)
+    strokes, truth = result.strokes, result.truth
     out.mkdir(parents=True, exist_ok=True)
-    strokes = synthetic_strokes(20_000, random_state=0 if seed is None else seed)
-    features = compute_features(strokes, validate=False)
-    write_strokes(strokes, out / "strokes.parquet", force=force)
-    with atomic_output(out / "features.parquet", force=force) as tmp:
-        write_parquet(features.with_ids(strokes), tmp, metadata={"features": features.report()})
-    summary = {"strokes": len(strokes), "rallies": int(strokes.groupby(["match_id", "rally_id"]).ngroups),
-               "feature_means": features.values.mean().round(4).to_dict()}
-    write_json(summary, out / "summary.json", force=force)
-    lines = [f"demo: {summary['strokes']} strokes in {summary['rallies']} rallies -> {out}",
-             json.dumps(summary["feature_means"], indent=1)]
+    write_strokes(strokes, outputs[0], force=force, metadata={"truth": truth})
+    write_json(truth, outputs[1], force=force)
+
+    players = truth["players"]
+    experts = sorted(p for p in players if p.startswith("expert"))
+    naive = sorted(p for p in players if p.startswith("naive"))
+    summary: dict[str, Any] = {"scenario": str(path.name), "simulation": result.summary()}
+    summary["expert_rewards"] = _expert_rewards(strokes, experts, players)
+    summary["methods"] = _method_table(strokes, experts, naive, players)
+    summary["horizons"] = _horizon_study(strokes, experts + naive, players, seed)
+    summary["skill"] = _reward_difference(strokes, experts, naive)
+    write_json(summary, outputs[2], force=force)
+    text = _format(summary, out)
+    with atomic_output(outputs[3], force=force) as tmp:
+        tmp.write_text(text + "\n", encoding="utf-8")
+    return text
+
+
+def _expert_rewards(strokes: pd.DataFrame, experts: list[str], players: dict) -> dict:
+    """Fit RE (sampled alternatives) on each expert alone at its true horizon; compare with its truth."""
+    found = {}
+    for expert in experts:
+        horizon = int(players[expert]["horizon"])
+        est = RelativeEntropyIRL(horizon=horizon, random_state=0).fit(strokes, [expert])
+        std = est.feature_scale_["std"]
+        top = est.weights_.abs().sort_values(ascending=False).index[:6]
+        found[expert] = {
+            "horizon": horizon,
+            "cosine_to_truth": round(reward_cosine(players[expert]["weights"], est.raw_weights_, std), 3),
+            "top_weights_per_std": {name: round(float(est.weights_[name]), 3) for name in top},
+            "strokes": int(est.diagnostics_.get("n_windows", 0)),
+        }
+    return found
+
+
+def _method_table(strokes: pd.DataFrame, experts: list[str], naive: list[str], players: dict) -> dict:
+    """Fit every method and horizon on the experts against the naive players; cosine to the experts' mean truth."""
+    truth = pd.DataFrame([players[p]["weights"] for p in experts]).fillna(0.0).mean().to_dict()
+    table: dict[str, dict[str, float]] = {}
+    for method in METHODS:
+        row = {}
+        for horizon in HORIZONS:
+            est = make_estimator(method, horizon=horizon, random_state=0).fit(strokes, experts, naive)
+            row[f"H{horizon}"] = round(reward_cosine(truth, est.raw_weights_, est.feature_scale_["std"]), 3)
+        table[method] = row
+    return table
+
+
+def _horizon_study(strokes: pd.DataFrame, who: list[str], players: dict, seed: int | None) -> dict:
+    """Give each player's held-out log-likelihood per horizon and the horizon it picks."""
+    key = (strokes["match_id"].astype(str) + "/" + strokes["rally_id"].astype(str)).to_numpy()
+    rallies = np.unique(key)
+    rng = np.random.default_rng(0 if seed is None else seed)
+    held_out = np.isin(key, rng.choice(rallies, size=len(rallies) // 2, replace=False))
+    train, held = strokes[~held_out], strokes[held_out]
+    study = {}
+    for player in who:
+        scores = {}
+        for horizon in HORIZONS:
+            est = RelativeEntropyIRL(horizon=horizon, random_state=0).fit(train, [player])
+            scores[horizon] = est.log_likelihood(held, [player], random_state=1)
+        best = max(scores, key=scores.get)
+        study[player] = {"true_horizon": int(players[player]["horizon"]), "picked": int(best),
+                         "held_out_log_likelihood": {f"H{h}": round(v, 4) for h, v in scores.items()}}
+    return study
+
+
+def _reward_difference(strokes: pd.DataFrame, experts: list[str], naive: list[str]) -> dict:
+    """Give the mean window value of experts' and naive players' strokes under the experts' RE reward."""
+    out = {}
+    for horizon in HORIZONS:
+        est = RelativeEntropyIRL(horizon=horizon, random_state=0).fit(strokes, experts)
+        value = est.reward(strokes)
+        hitter = strokes.loc[value.index, "hitter"]
+        e, n = value[hitter.isin(experts)], value[hitter.isin(naive)]
+        out[f"H{horizon}"] = {"experts": round(float(e.mean()), 4), "naive": round(float(n.mean()), 4),
+                              "difference": round(float(e.mean() - n.mean()), 4)}
+    return out
+
+
+def _format(summary: dict, out: Path) -> str:
+    """Give the summary as a few readable tables."""
+    sim = summary["simulation"]
+    lines = [f"pingpong-irl demo — {summary['scenario']}: {sim['strokes']} strokes in {sim['rallies']} rallies "
+             f"(mean rally {sim['mean_rally_length']:.1f} strokes) -> {out}", ""]
+    lines.append("What each expert tries to achieve (RE, sampled alternatives, at its horizon):")
+    for expert, found in summary["expert_rewards"].items():
+        weights = ", ".join(f"{k} {v:+.2f}" for k, v in found["top_weights_per_std"].items())
+        lines.append(f"  {expert}: cosine to the true reward {found['cosine_to_truth']:.2f}; strongest: {weights}")
+    lines += ["", "Recovery of the experts' reward (cosine), experts against the naive players:",
+              "  method   " + "  ".join(f"H={h}" for h in HORIZONS)]
+    for method, row in summary["methods"].items():
+        lines.append(f"  {method:<8} " + "  ".join(f"{row[f'H{h}']:+.2f}" for h in HORIZONS))
+    lines += ["", "How far ahead each player plans (held-out log-likelihood per shot, RE sampled):"]
+    right = 0
+    for player, found in summary["horizons"].items():
+        ll = found["held_out_log_likelihood"]
+        right += found["picked"] == found["true_horizon"]
+        lines.append(f"  {player:<10} true H={found['true_horizon']}  picked H={found['picked']}  "
+                     + "  ".join(f"{k} {v:.3f}" for k, v in ll.items()))
+    lines.append(f"  picked the true horizon for {right} of {len(summary['horizons'])} players")
+    lines += ["", "Expert or novice (mean window value under the experts' learned reward):"]
+    for key, row in summary["skill"].items():
+        lines.append(f"  {key}: experts {row['experts']:+.3f}, naive {row['naive']:+.3f}, "
+                     f"difference {row['difference']:+.3f}")
     return "\n".join(lines)

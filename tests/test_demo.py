@@ -1,0 +1,60 @@
+"""The main job: ``pingpong-irl demo`` end to end on a small version of the paper-like scenario."""
+
+import json
+
+import pytest
+
+from pingpong_irl.cli import main
+
+SMALL = """
+[simulation]
+seed = 5
+[[players]]
+id = "opponent"
+rationality = 5.0
+weights = { opp_distance = 0.5, won = 3.0, lost = -3.0 }
+[[players]]
+id = "expert_1"
+horizon = 2
+rationality = 8.0
+execution_noise = 0.04
+weights = { cell_long_bh = 1.0, opp_distance = 1.0, won = 3.0, lost = -3.0 }
+[[players]]
+id = "naive_1"
+rationality = 2.0
+execution_noise = 0.1
+weights = { cell_mid_mid = 0.5, won = 2.0, lost = -2.0 }
+[[matches]]
+players = ["expert_1", "opponent"]
+rallies = 40
+[[matches]]
+players = ["naive_1", "opponent"]
+rallies = 40
+"""
+
+
+@pytest.mark.slow
+def test_the_demo_writes_its_outputs_and_a_summary(tmp_path, monkeypatch, capsys):
+    import pingpong_irl.analysis.demo as demo
+
+    scenario = tmp_path / "small.toml"
+    scenario.write_text(SMALL)
+    monkeypatch.setattr(demo, "SCENARIO", scenario)
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "--quiet"]) == 0
+    assert {p.name for p in out.iterdir()} == {"strokes.parquet", "strokes.truth.json", "summary.json",
+                                               "summary.txt"}
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary["methods"]) == {"re", "mms", "mmg"}
+    assert set(summary["horizons"]) == {"expert_1", "naive_1"}
+    assert -1.0 <= summary["expert_rewards"]["expert_1"]["cosine_to_truth"] <= 1.0
+    assert main(["demo", "--out", str(out), "--quiet"]) == 1  # outputs exist: --force needed
+    assert "--force" in capsys.readouterr().err
+
+
+def test_the_demo_refuses_a_missing_scenario(tmp_path, monkeypatch, capsys):
+    import pingpong_irl.analysis.demo as demo
+
+    monkeypatch.setattr(demo, "SCENARIO", tmp_path / "absent.toml")
+    assert main(["demo", "--out", str(tmp_path / "d")]) == 1
+    assert "built-in scenario" in capsys.readouterr().err
