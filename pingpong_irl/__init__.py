@@ -19,8 +19,9 @@ from .irl import (IRLResult, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntrop
 from .irl.windows import window_means, window_members, window_table
 from .loaders import (LoadReport, LoadResult, fetch_lyon, fetch_openttgames, fetch_palsim, fetch_sony_ace,
                       fetch_tt3d, load, load_lyon, load_openttgames, load_palsim, load_sony_ace, load_tt3d)
-from .strokes import (OPTIONAL_COLUMNS, OUTCOMES, REQUIRED_COLUMNS, read_metadata, read_strokes,
-                      validate_strokes, write_strokes)
+from .sim import PlayerProfile, Scenario, SimulationResult, load_scenario, parse_scenario, simulate
+from .strokes import (OPTIONAL_COLUMNS, OUTCOMES, REQUIRED_COLUMNS, credit_forced_errors, read_metadata,
+                      read_strokes, validate_strokes, write_strokes)
 from .table import half_turn, to_hitter_frame
 
 __all__ = [
@@ -28,13 +29,14 @@ __all__ = [
     "PingPongIRLError", "StrokeTableError", "FeatureError", "ScenarioError", "LoaderError",
     "FitError", "OutputError",
     "REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "OUTCOMES",
-    "validate_strokes", "read_strokes", "write_strokes", "read_metadata",
+    "validate_strokes", "read_strokes", "write_strokes", "read_metadata", "credit_forced_errors",
     "FEATURES", "FEATURE_NAMES", "CELL_FEATURES", "FeatureInfo", "StrokeFeatures",
     "compute_features", "feature_table",
     "window_members", "window_means", "window_table",
     "MaxMarginGameIRL", "MaxMarginStateIRL", "RelativeEntropyIRL", "IRLResult", "FitWarning",
     "reward_cosine", "stroke_states",
     "half_turn", "to_hitter_frame",
+    "PlayerProfile", "Scenario", "SimulationResult", "load_scenario", "parse_scenario", "simulate",
     "load", "LoadReport", "LoadResult", "load_sony_ace", "load_lyon", "load_tt3d", "load_palsim",
     "load_openttgames", "fetch_sony_ace", "fetch_lyon", "fetch_tt3d", "fetch_palsim", "fetch_openttgames",
 ]
