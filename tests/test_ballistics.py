@@ -1,7 +1,6 @@
 """The free-flight model and the launch solver, against independent integrations."""
 
 import numpy as np
-import pytest
 from scipy.integrate import solve_ivp
 
 from pingpong_irl import ballistics as b

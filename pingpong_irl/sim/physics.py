@@ -65,7 +65,7 @@ import pymunk
 
 from ..ballistics import NET_FRICTION, NET_RESTITUTION, TABLE_FRICTION, TABLE_RESTITUTION
 from ..errors import ScenarioError
-from ..table import BALL_RADIUS, TABLE_HEIGHT
+from ..table import BALL_RADIUS
 from .air import acceleration_bound, advance
 from .contacts import FlightState, build_space, overlaps, settle, time_to_contact
 

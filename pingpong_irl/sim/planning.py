@@ -20,15 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import ndtr
 
-from ..ballistics import MAGNUS_FACTOR, launch, table_bounce
+from ..ballistics import launch
 from ..features import FEATURE_NAMES, shot_features
-from ..table import BALL_RADIUS, GRAVITY, HALF_LENGTH, HALF_WIDTH
+from ..table import HALF_LENGTH, HALF_WIDTH
 from .footwork import OFF_BALANCE, Reception, receive
+from .meeting import BallAtLine, hitting_point
 from .profiles import PlayerProfile
 
-SHORT_BALL_REACH = 0.9
-EARLIEST_HIT = 0.4
-"""A player meets a ball at least this far [m] beyond its bounce."""
 """A receiver meets a short ball at most this far [m] beyond its bounce (before a second bounce)."""
 RETURN_TARGET_X = 0.65 * HALF_LENGTH
 """Depth [m] of the return the planner expects from the receiver (on the hitter's half)."""
@@ -88,8 +86,8 @@ class Outlook:
     """What the hitter expects of each candidate shot."""
 
     features: dict[str, np.ndarray]
-    """Expected features (placement × P(in), ``won`` = P(the receiver does not return a good ball), ``lost`` =
-    P(own error))."""
+    """Expected features the hitter weighs, and always ``won`` (P(the receiver does not return a good
+    ball)) and ``lost`` (P(own error)); placement features are scaled by P(in)."""
     gain: np.ndarray
     """w · expected features: the shot's expected reward."""
     kept: np.ndarray
@@ -171,59 +169,6 @@ def lookahead_targets(player: PlayerProfile, shape: tuple[int, ...], comfort: np
     return target_x, target_y, np.broadcast_to(speed, shape)
 
 
-@dataclass(frozen=True)
-class BallAtLine:
-    """A ball after its bounce, where the receiving player meets it."""
-
-    x: np.ndarray
-    y: np.ndarray
-    z: np.ndarray
-    after: np.ndarray
-    """Time [s] from the bounce to the meeting point."""
-    speed: np.ndarray
-    forward: np.ndarray
-    """How far [m] in front of the player's stance that point is."""
-
-
-def hitting_point(bounce_x: np.ndarray, bounce_y: np.ndarray, heading: np.ndarray, landing_velocity: np.ndarray,
-                  spin: np.ndarray, depth: float) -> BallAtLine:
-    """Give where a player standing ``depth`` behind its end line meets a ball that will bounce.
-
-    Coordinates in the frame where the ball travels toward +x; the bounce follows the
-    rigid-ball model (see :func:`meeting_after_bounce` for the rest).
-    """
-    velocity, spin_after = table_bounce(np.nan_to_num(landing_velocity, nan=0.0), np.nan_to_num(spin, nan=0.0))
-    velocity[..., 2] = np.where(np.isfinite(landing_velocity[..., 2]), velocity[..., 2], 2.0)
-    return meeting_after_bounce(bounce_x, bounce_y, heading, velocity, spin_after, depth)
-
-
-def meeting_after_bounce(bounce_x: np.ndarray, bounce_y: np.ndarray, heading: np.ndarray, velocity: np.ndarray,
-                         spin: np.ndarray, depth: float) -> BallAtLine:
-    """Give where a player standing ``depth`` behind its end line meets a ball just bounced.
-
-    ``velocity`` and ``spin`` are the ball's just after the bounce; topspin's Magnus force
-    adds to gravity. The player takes a ball at the top of its bounce when that comes
-    before its stance (slow, high balls are attacked early), never closer than
-    :data:`EARLIEST_HIT` after the bounce, never more than :data:`SHORT_BALL_REACH` after it
-    and never later than most of the way to a second bounce.
-    """
-    stance = HALF_LENGTH + depth
-    along = np.maximum(np.hypot(velocity[..., 0], velocity[..., 1]), 0.5)
-    rise = np.maximum(velocity[..., 2], 0.0)
-    unit = velocity[..., :2] / along[..., None]
-    topspin = spin[..., 1] * unit[..., 0] - spin[..., 0] * unit[..., 1]
-    fall = np.maximum(GRAVITY + MAGNUS_FACTOR * topspin * along, 0.3 * GRAVITY)
-    cos = np.maximum(np.cos(heading), 0.2)
-    apex_x = bounce_x + along * cos * rise / fall
-    second = bounce_x + 0.9 * along * cos * 2.0 * rise / fall
-    latest = np.minimum(np.minimum(stance, bounce_x + SHORT_BALL_REACH), np.maximum(second, bounce_x + 0.05))
-    x = np.minimum(np.maximum(apex_x, bounce_x + EARLIEST_HIT), latest)
-    after = (x - bounce_x) / (cos * along)
-    z = np.clip(BALL_RADIUS + rise * after - 0.5 * fall * after**2, -0.1, 1.2)
-    return BallAtLine(x, bounce_y + np.tan(heading) * (x - bounce_x), z, after,
-                      np.hypot(along, rise - fall * after), stance - x)
-
-
 def shots_to(situation: Situation, target_x: np.ndarray, target_y: np.ndarray, speed: np.ndarray,
              player: PlayerProfile) -> Shots:
     """Give the launches of shots from the situation's hit point to the targets."""
@@ -279,13 +224,14 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
     p_win = p_in - reached
     p_continue = reached * (1.0 - fails)
 
-    expected = {name: planned[name] * (1.0 if name in ACTION_FEATURES else p_in) for name in FEATURE_NAMES
+    weights = hitter.weights
+    weighed = [name for name in FEATURE_NAMES if weights.get(name, 0.0) != 0.0]
+    # Expected features of the weighed features only (the others do not change a decision).
+    expected = {name: planned[name] * (1.0 if name in ACTION_FEATURES else p_in) for name in weighed
                 if name not in ("won", "lost")}
     forced = reached * fails  # the receiver gets there but its return fails: a winner too
     expected["won"] = p_win + forced
     expected["lost"] = 1.0 - p_in
-    weights = hitter.weights
-    weighed = [name for name in expected if weights.get(name, 0.0) != 0.0]
     kept = sum((weights[name] * np.nan_to_num(planned[name]) for name in weighed if name not in ("won", "lost")),
                np.zeros(tx.shape))
     action = sum((weights[name] * planned[name] for name in weighed if name in ACTION_FEATURES), np.zeros(tx.shape))

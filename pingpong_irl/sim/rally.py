@@ -18,8 +18,8 @@ from ..ballistics import launch
 from ..table import HALF_LENGTH
 from .footwork import OFF_BALANCE, receive, recover
 from .physics import BallState, Flight, PhysicsSettings, fly
-from .planning import (ELBOW_OFFSET, MAX_TOPSPIN, Choice, Situation, choose_shot, error_std, hitting_point,
-                       meeting_after_bounce)
+from .meeting import hitting_point, meeting_after_bounce
+from .planning import ELBOW_OFFSET, MAX_TOPSPIN, Choice, Situation, choose_shot, error_std
 from .profiles import PlayerProfile
 from .serves import choose_serve
 

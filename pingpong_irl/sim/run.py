@@ -8,6 +8,7 @@ every two rallies and the players change ends every ten, so strokes come from bo
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -65,10 +66,8 @@ def simulation_summary(strokes: pd.DataFrame) -> dict[str, Any]:
     }
 
 
-def truth_path(strokes_path) -> "Path":
+def truth_path(strokes_path) -> Path:
     """Give the ground-truth sidecar's path for a stroke table path: ``name.truth.json``."""
-    from pathlib import Path
-
     path = Path(strokes_path)
     return path.with_name(f"{path.stem}.truth.json")
 
