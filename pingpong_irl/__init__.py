@@ -14,15 +14,37 @@ from .errors import (FeatureError, FitError, FitWarning, LoaderError, OutputErro
                      ScenarioError, StrokeTableError)
 from .features import (CELL_FEATURES, FEATURE_NAMES, FEATURES, FeatureInfo, StrokeFeatures,
                        compute_features, feature_table)
-from .irl import (IRLResult, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL,
-                  reward_cosine, stroke_states)
-from .irl.windows import window_means, window_members, window_table
-from .loaders import (LoadReport, LoadResult, fetch_lyon, fetch_openttgames, fetch_palsim, fetch_sony_ace,
-                      fetch_tt3d, load, load_lyon, load_openttgames, load_palsim, load_sony_ace, load_tt3d)
-from .sim import PlayerProfile, Scenario, SimulationResult, load_scenario, parse_scenario, simulate
 from .strokes import (OPTIONAL_COLUMNS, OUTCOMES, REQUIRED_COLUMNS, credit_forced_errors, read_metadata,
                       read_strokes, validate_strokes, write_strokes)
 from .table import half_turn, to_hitter_frame
+
+# The estimators, loaders and simulator are imported when first used (PEP 562), so that
+# `import pingpong_irl` stays light (simulation workers start without scikit-learn or cvxpy).
+_LAZY = {
+    **{name: ".irl" for name in ("IRLResult", "MaxMarginGameIRL", "MaxMarginStateIRL", "RelativeEntropyIRL",
+                                 "reward_cosine", "stroke_states")},
+    **{name: ".irl.windows" for name in ("window_means", "window_members", "window_table")},
+    **{name: ".loaders" for name in ("LoadReport", "LoadResult", "fetch_lyon", "fetch_openttgames", "fetch_palsim",
+                                     "fetch_sony_ace", "fetch_tt3d", "load", "load_lyon", "load_openttgames",
+                                     "load_palsim", "load_sony_ace", "load_tt3d")},
+    **{name: ".sim" for name in ("PlayerProfile", "Scenario", "SimulationResult", "load_scenario",
+                                 "parse_scenario", "simulate")},
+}
+
+
+def __getattr__(name: str):
+    """Import a public name of a heavier sub-package on first use."""
+    if name in _LAZY:
+        from importlib import import_module
+
+        value = getattr(import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'pingpong_irl' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
 
 __all__ = [
     "__version__",
