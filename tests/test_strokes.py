@@ -121,3 +121,17 @@ def test_a_damaged_parquet_file_is_named(tmp_path):
     path.write_bytes(b"PAR1 not really")
     with pytest.raises(StrokeTableError, match=r"bad.parquet: cannot be read as Parquet"):
         read_strokes(path)
+
+
+def test_a_failed_return_makes_the_ball_before_it_a_winner():
+    from pingpong_irl import credit_forced_errors
+
+    frame = pd.DataFrame({"match_id": "m", "rally_id": ["a", "a", "a", "b", "c", "c", "d", "d"],
+                          "stroke_index": [0, 1, 2, 0, 1, 0, 0, 1],
+                          "outcome": ["in", "in", "out", "net", "net", "in", "in", "winner"]})
+    credited, count = credit_forced_errors(frame)
+    # a: the return at index 2 failed, so index 1 won; b: a failed serve has nothing before it;
+    # c: rows out of order are handled; d: a clean winner is left as it is.
+    assert credited["outcome"].tolist() == ["in", "winner", "out", "net", "net", "winner", "in", "winner"]
+    assert count == 2
+    assert frame["outcome"].tolist()[1] == "in"  # the input is not changed
