@@ -47,6 +47,10 @@ def test_the_demo_writes_its_outputs_and_a_summary(tmp_path, monkeypatch, capsys
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary["methods"]) == {"re", "mms", "mmg"}
     assert set(summary["horizons"]) == {"expert_1", "naive_1"}
+    for found in summary["horizons"].values():  # every pick comes with its intervals and a verdict
+        assert len(found["difference_interval_95"]) == 2
+        assert found["clear"] == (not found["not_distinguishable_from"])
+        assert all(low <= high for low, high in found["difference_interval_95"].values())
     assert -1.0 <= summary["expert_rewards"]["expert_1"]["cosine_to_truth"] <= 1.0
     assert main(["demo", "--out", str(out), "--quiet"]) == 1  # outputs exist: --force needed
     assert "--force" in capsys.readouterr().err

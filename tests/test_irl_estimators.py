@@ -250,3 +250,28 @@ def test_log_likelihood_is_refused_where_the_method_defines_none(toy):
     est = _fit("re_players", toy.strokes)
     with pytest.raises(FitError, match="alternatives='sampled'"):
         est.log_likelihood(toy.strokes)
+
+
+def test_a_greedy_player_is_not_made_to_look_far_sighted():
+    # The toy expert chooses each shot greedily (H = 1). With its alternatives' later strokes
+    # regressed over every player's (the random novice's among them), H = 2 looked 0.23 nats
+    # per shot better; regressed over its own strokes, 0.14 nats worse.
+    train, held = boltzmann_toy(1500, random_state=5).strokes, boltzmann_toy(800, random_state=6).strokes
+    ll = {h: RelativeEntropyIRL(horizon=h, features=TOY_FEATURES, n_alternatives=16, random_state=0)
+          .fit(train, "expert").log_likelihood(held, per_stroke=True, random_state=1) for h in (1, 2)}
+    assert ll[1].index.equals(ll[2].index)  # the same shots scored at every horizon
+    assert ll[2].mean() < ll[1].mean() + 0.02
+
+
+def test_the_rally_bootstrap_of_a_mean_resamples_whole_rallies():
+    from pingpong_irl.irl.bootstrap import group_mean_interval
+
+    rng = np.random.default_rng(0)
+    values, groups = rng.normal(size=60), np.repeat(np.arange(12), 5)[rng.permutation(60)]
+    mean, low, high = group_mean_interval(values, groups, 400, np.random.default_rng(1))
+    counts = np.random.default_rng(1).multinomial(12, np.full(12, 1 / 12), size=400)
+    means = [np.mean(np.concatenate([np.repeat(values[groups == g], c) for g, c in enumerate(row)]))
+             for row in counts]  # the straightforward resample, one replicate at a time
+    assert mean == pytest.approx(values.mean())
+    assert (low, high) == pytest.approx(tuple(np.percentile(means, [2.5, 97.5])))
+    assert group_mean_interval(np.ones(60), groups, 50, rng)[1:] == (1.0, 1.0)

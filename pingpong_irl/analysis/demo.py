@@ -8,7 +8,9 @@ toolkit is for and checks every answer against the simulation's truth:
   expert-versus-naive rewards of MMG, MMS and RE, for horizons 1–3, each compared with
   the true reward (cosine of standardised, cell-centred weights);
 * how far ahead each player plans: held-out log-likelihood of its shots (RE sampled,
-  fitted on half the rallies, scored on the other half) for H = 1, 2, 3;
+  fitted on half the rallies, scored on the other half) for H = 1, 2, 3, with the
+  rally-bootstrap interval of the differences, so that a pick the data cannot support
+  is reported as such;
 * expert or novice: the reward difference between experts' and naive players' strokes
   under the learned reward (the source study's measure).
 """
@@ -25,12 +27,15 @@ import pandas as pd
 from ..errors import ScenarioError
 from ..fileio import atomic_output, check_output_path, write_json
 from ..irl import RelativeEntropyIRL, make_estimator, reward_cosine
+from ..irl.bootstrap import group_mean_interval
 from ..sim import load_scenario, simulate, truth_path
 from ..strokes import write_strokes
 
 SCENARIO = Path(__file__).resolve().parents[2] / "simulator" / "paper.toml"
 """The built-in scenario (in the source tree beside the package)."""
 HORIZONS = (1, 2, 3)
+HORIZON_RESAMPLES = 1000
+"""Rally-bootstrap resamples of the held-out log-likelihood differences between horizons."""
 METHODS = ("re", "mms", "mmg")
 
 
@@ -99,21 +104,38 @@ def _method_table(strokes: pd.DataFrame, experts: list[str], naive: list[str], p
 
 
 def _horizon_study(strokes: pd.DataFrame, who: list[str], players: dict, seed: int | None) -> dict:
-    """Give each player's held-out log-likelihood per horizon and the horizon it picks."""
+    """Give each player's held-out log-likelihood per horizon, the horizon it picks and whether it is clear.
+
+    The pick is clear when the held-out log-likelihood of every other horizon is lower
+    with the rally-bootstrap interval of the per-shot difference above zero; otherwise
+    the horizons it cannot be told from are listed.
+    """
     key = (strokes["match_id"].astype(str) + "/" + strokes["rally_id"].astype(str)).to_numpy()
     rallies = np.unique(key)
     rng = np.random.default_rng(0 if seed is None else seed)
     held_out = np.isin(key, rng.choice(rallies, size=len(rallies) // 2, replace=False))
     train, held = strokes[~held_out], strokes[held_out]
+    held_key = pd.Series(key[held_out], index=held.index)
     study = {}
     for player in who:
-        scores = {}
-        for horizon in HORIZONS:
-            est = RelativeEntropyIRL(horizon=horizon, random_state=0).fit(train, [player])
-            scores[horizon] = est.log_likelihood(held, [player], random_state=1)
-        best = max(scores, key=scores.get)
-        study[player] = {"true_horizon": int(players[player]["horizon"]), "picked": int(best),
-                         "held_out_log_likelihood": {f"H{h}": round(v, 4) for h, v in scores.items()}}
+        per_shot = pd.DataFrame({
+            horizon: RelativeEntropyIRL(horizon=horizon, random_state=0).fit(train, [player]).log_likelihood(
+                held, [player], per_stroke=True, random_state=1)
+            for horizon in HORIZONS}).dropna()
+        means = per_shot.mean()
+        best = int(means.idxmax())
+        differences = {}
+        for other in HORIZONS:
+            if other != best:
+                _, low, high = group_mean_interval((per_shot[best] - per_shot[other]).to_numpy(),
+                                                   held_key[per_shot.index].to_numpy(), HORIZON_RESAMPLES,
+                                                   np.random.default_rng(0))
+                differences[f"H{best}-H{other}"] = [round(low, 4), round(high, 4)]
+        ties = [int(k.split("-H")[1]) for k, (low, _) in differences.items() if low <= 0]
+        study[player] = {"true_horizon": int(players[player]["horizon"]), "picked": best,
+                         "clear": not ties, "not_distinguishable_from": ties,
+                         "held_out_log_likelihood": {f"H{h}": round(float(v), 4) for h, v in means.items()},
+                         "difference_interval_95": differences, "held_out_shots": int(len(per_shot))}
     return study
 
 
@@ -143,14 +165,20 @@ def _format(summary: dict, out: Path) -> str:
               "  method   " + "  ".join(f"H={h}" for h in HORIZONS)]
     for method, row in summary["methods"].items():
         lines.append(f"  {method:<8} " + "  ".join(f"{row[f'H{h}']:+.2f}" for h in HORIZONS))
-    lines += ["", "How far ahead each player plans (held-out log-likelihood per shot, RE sampled):"]
-    right = 0
+    lines += ["", "How far ahead each player plans (held-out log-likelihood per shot, RE sampled;",
+              "a pick is clear when the 95 % rally-bootstrap interval of its lead over every other horizon",
+              "is above zero):"]
+    right = clear = 0
     for player, found in summary["horizons"].items():
         ll = found["held_out_log_likelihood"]
         right += found["picked"] == found["true_horizon"]
+        clear += found["clear"]
+        verdict = ("clear" if found["clear"] else "not distinguishable from "
+                   + ", ".join(f"H={h}" for h in found["not_distinguishable_from"]))
         lines.append(f"  {player:<10} true H={found['true_horizon']}  picked H={found['picked']}  "
-                     + "  ".join(f"{k} {v:.3f}" for k, v in ll.items()))
-    lines.append(f"  picked the true horizon for {right} of {len(summary['horizons'])} players")
+                     + "  ".join(f"{k} {v:.3f}" for k, v in ll.items()) + f"  ({verdict})")
+    lines.append(f"  picked the true horizon for {right} of {len(summary['horizons'])} players, "
+                 f"{clear} of the picks clear")
     lines += ["", "Expert or novice (mean window value under the experts' learned reward):"]
     for key, row in summary["skill"].items():
         lines.append(f"  {key}: experts {row['experts']:+.3f}, naive {row['naive']:+.3f}, "

@@ -31,6 +31,17 @@ features (cells, edges, opponent, elbow) those of a ball landing at the drawn bo
 weighted by the estimated probability that it does not fail (a failed ball has no
 placement), so that the nine cells and ``lost`` still sum to 1 on every candidate. Its
 window value is then (f + Σ̂ later) / (1 + n̂ later), the window average of DESIGN §4.
+
+Outcomes and continuations are regressed over different strokes. Whether a shot fails
+or wins is regressed over every stroke of the fit, baseline players' included: the
+fitted players' own shots cover too little of the action space to say what an
+unusual shot leads to (regressed on a simulated attacker's own strokes alone, the
+recovered reward's cosine fell from 0.85 to 0.17). The later strokes of a window are
+the player's own choices, so they are regressed over the fitted players' own strokes
+(``continuation_rows``): regressed over every player, an alternative's continuation
+averaged in the baseline players' weaker later shots while the observed window kept
+the expert's own, and the held-out likelihood rose with H for every simulated player,
+horizon 1 or 3 (by 0.2–0.8 nats per shot for naive players who plan one shot ahead).
 """
 
 from __future__ import annotations
@@ -165,8 +176,14 @@ class AlternativeSampler:
         self.n_alternatives = int(n_alternatives)
         self.k_neighbors = k_neighbors
 
-    def fit(self, strokes: pd.DataFrame, values: np.ndarray, members: np.ndarray, rows: np.ndarray):
-        """Train on the strokes on ``rows`` (their features ``values`` and windows ``members``); give self."""
+    def fit(self, strokes: pd.DataFrame, values: np.ndarray, members: np.ndarray, rows: np.ndarray,
+            continuation_rows: np.ndarray | None = None):
+        """Train on the strokes on ``rows`` (their features ``values`` and windows ``members``); give self.
+
+        Outcomes are regressed over ``rows``; the later window strokes (H > 1) over
+        ``continuation_rows`` (default ``rows``), the fitted players' own strokes, since the
+        later strokes of a window are the player's own choices.
+        """
         self._later = self.horizon > 1
         states = stroke_states(strokes)
         self.state_columns = states.columns
@@ -177,13 +194,27 @@ class AlternativeSampler:
                             self.action_scale.transform(actions)])
         outcomes = strokes["outcome"].cat.codes.to_numpy()[rows]
         targets = np.column_stack([outcomes == OUTCOME_CODES["winner"], outcomes >= OUTCOME_CODES["net"]])
-        if self._later:
-            targets = np.hstack([targets, _later_sums(values, members, rows)])
         k = default_neighbours(len(rows)) if self.k_neighbors is None else int(self.k_neighbors)
         self.k_used = min(k, len(rows))
-        self._regressor = KNeighborsRegressor(n_neighbors=self.k_used, algorithm="brute").fit(
+        self._outcomes = KNeighborsRegressor(n_neighbors=self.k_used, algorithm="brute").fit(
             inputs, targets.astype(float))
+        if self._later:
+            own = rows if continuation_rows is None else np.asarray(continuation_rows)
+            own_inputs = np.hstack([self.state_scale.transform(states.values.to_numpy(dtype=float)[own]),
+                                    self.action_scale.transform(observed_actions(strokes)[own])])
+            k = default_neighbours(len(own)) if self.k_neighbors is None else int(self.k_neighbors)
+            self.k_continuation = min(k, len(own))
+            self._continuation = KNeighborsRegressor(n_neighbors=self.k_continuation, algorithm="brute").fit(
+                own_inputs, _later_sums(values, members, own))
         return self
+
+    def _inputs(self, strokes: pd.DataFrame, rows: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        """Give the regressions' standardised (state, action) inputs (n, k, ·) for actions (n, k, 3) at ``rows``."""
+        states = stroke_states(strokes).values.reindex(columns=list(self.state_columns)).to_numpy(dtype=float)
+        z_state = self.state_scale.transform(states[rows])
+        n, k, a = actions.shape
+        z_action = self.action_scale.transform(np.nan_to_num(actions).reshape(n * k, a)).reshape(n, k, a)
+        return np.concatenate([np.broadcast_to(z_state[:, None, :], (n, k, z_state.shape[1])), z_action], -1)
 
     def windows(self, strokes: pd.DataFrame, rows: np.ndarray, rng: np.random.Generator
                 ) -> tuple[np.ndarray, np.ndarray]:
@@ -199,28 +230,26 @@ class AlternativeSampler:
                "bounce_y": s * shots.bounce_y}
         forehand = receiver_forehand(strokes)[rows][:, None]
         features = shot_features(alt, np.zeros(shots.bounce_x.shape, dtype=np.int64), forehand)
-        states = stroke_states(strokes).values.reindex(columns=list(self.state_columns)).to_numpy(dtype=float)
-        z_state = self.state_scale.transform(states[rows])
         n, k = shots.valid.shape
-        a = len(ACTION_COLUMNS)
-        z_action = self.action_scale.transform(np.nan_to_num(shots.actions()).reshape(n * k, a)).reshape(n, k, a)
-        inputs = np.concatenate([np.broadcast_to(z_state[:, None, :], (n, k, z_state.shape[1])), z_action], -1)
-        predicted = self._regressor.predict(inputs.reshape(n * k, -1)).reshape(n, k, -1)
-        won, lost = predicted[..., 0], predicted[..., 1]
+        inputs = self._inputs(strokes, rows, shots.actions()).reshape(n * k, -1)
+        won, lost = self._outcomes.predict(inputs).reshape(n, k, 2).transpose(2, 0, 1)
         landed = 1.0 - lost
         own = np.stack([features[name] * landed if FEATURES[name].needs_landing else
                         won if name == "won" else lost if name == "lost" else features[name]
                         for name in self.names], axis=-1)
         if not self._later:
             return own, shots.valid
-        later_sum, later_count = predicted[..., 2:-1], predicted[..., -1:]
-        return (own + later_sum) / (1.0 + later_count), shots.valid
+        later = self._continuation.predict(inputs).reshape(n, k, -1)
+        return (own + later[..., :-1]) / (1.0 + later[..., -1:]), shots.valid
 
     def describe(self) -> dict:
         """Give the proposal and the regression's settings as plain data."""
         return {"proposal": self.proposal.to_dict(), "n_alternatives": self.n_alternatives,
                 "k_neighbors": self.k_used, "action_columns": list(ACTION_COLUMNS),
                 "regressed": ["won", "lost"] + (["later window strokes"] if self._later else []),
+                "outcomes_over": "experts' and baseline players' strokes",
+                **({"continuation_over": "the fitted experts' own strokes",
+                    "continuation_k_neighbors": self.k_continuation} if self._later else {}),
                 "state_columns": list(self.state_columns)}
 
     def _spin_per_speed(self, columns: dict) -> np.ndarray:

@@ -39,6 +39,24 @@ def percentile_interval(samples: np.ndarray, names, level: float = CI_LEVEL) -> 
     return pd.DataFrame({"low": low, "high": high}, index=pd.Index(list(names), name="feature"))
 
 
+def group_mean_interval(values: np.ndarray, groups: np.ndarray, n_resamples: int, rng: np.random.Generator,
+                        level: float = CI_LEVEL) -> tuple[float, float, float]:
+    """Give the mean of ``values`` and its rally-bootstrap percentile interval (groups resampled whole).
+
+    Vectorised: each resample is a row of rally counts, so its mean is a ratio of two
+    matrix-vector products over the per-rally sums.
+    """
+    values = np.asarray(values, dtype=float)
+    labels, position = np.unique(np.asarray(groups), return_inverse=True)
+    sums = np.bincount(position, weights=values, minlength=len(labels))
+    sizes = np.bincount(position, minlength=len(labels)).astype(float)
+    counts = rng.multinomial(len(labels), np.full(len(labels), 1.0 / len(labels)), size=int(n_resamples))
+    means = (counts @ sums) / np.maximum(counts @ sizes, 1.0)
+    tail = 100.0 * (1.0 - level) / 2.0
+    low, high = np.percentile(means, [tail, 100.0 - tail])
+    return float(values.mean()), float(low), float(high)
+
+
 def resample_groups(groups: list[np.ndarray], rng: np.random.Generator) -> list[np.ndarray]:
     """Give, for each array of group labels (rallies), the rows of one resample of the groups.
 

@@ -130,11 +130,11 @@ class RelativeEntropyIRL(IRLEstimator):
         """Give the mean conditional log-likelihood [nats per stroke] of ``players``' observed shots.
 
         Each observed shot competes with K alternatives freshly drawn at its state from
-        the fitted proposal (continuations from the fitted k-NN regression); ``players``
-        default to the fitted experts. With ``per_stroke`` a Series by stroke is given
-        instead. The same ``random_state`` (default: the estimator's) draws the same
-        alternatives for the same strokes, so fits with different horizons compare
-        shot by shot.
+        the fitted proposal (outcomes and continuations from the fitted k-NN regressions,
+        the continuations the fitted experts' own); ``players`` default to the fitted
+        experts. With ``per_stroke`` a Series by stroke is given instead. The same
+        ``random_state`` (default: the estimator's) draws the same alternatives for the
+        same strokes, so fits with different horizons compare shot by shot.
         """
         check_is_fitted(self, "weights_")
         if self.alternatives != "sampled" or getattr(self, "sampler_", None) is None:
@@ -201,7 +201,7 @@ class RelativeEntropyIRL(IRLEstimator):
                                 self.topspin)
         sampler = AlternativeSampler(proposal, scale.names, data.members.shape[1], self.n_alternatives,
                                      self.k_neighbors).fit(data.strokes, select_columns(data.values, keep),
-                                                           data.members, rows)
+                                                           data.members, rows, continuation_rows=data.expert_rows)
         alternatives, valid = sampler.windows(data.strokes, data.expert_rows, rng)
         valid &= np.isfinite(alternatives).all(axis=-1)
         problem = _SampledProblem.of(scale.transform(windows[data.expert_rows]), scale.transform(alternatives),
