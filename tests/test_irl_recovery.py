@@ -126,8 +126,10 @@ def simulated():
 
 @pytest.mark.slow
 def test_re_sampled_recovers_a_simulated_players_reward(simulated):
-    # Measured: 1,858 attacker strokes, RE sampled (uniform elevation) 0.92, ballistic elevation 0.76,
-    # RE against the random feeder's windows 0.55, MMS 0.43, MMS soft 0.24, MMG 0.49.
+    # Measured (seed 22): 1,822 attacker strokes, RE sampled (uniform elevation) 0.85 (seeds 23, 24:
+    # 0.89, 0.90), ballistic elevation 0.74, RE against the random feeder's windows 0.68, MMS 0.46,
+    # MMS soft 0.40, MMG 0.60. Below the 0.9 of the Boltzmann scenario above: most of this reward
+    # is on won/lost, and what an unusual shot leads to is regressed from the feeder's executions.
     truth = simulated.truth["players"]["attacker"]["weights"]
     strokes = simulated.strokes
     assert (strokes["hitter"] == "attacker").sum() <= 2000
