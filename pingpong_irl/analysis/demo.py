@@ -124,14 +124,14 @@ def _horizon_study(strokes: pd.DataFrame, who: list[str], players: dict, seed: i
             for horizon in HORIZONS}).dropna()
         means = per_shot.mean()
         best = int(means.idxmax())
-        differences = {}
-        for other in HORIZONS:
-            if other != best:
-                _, low, high = group_mean_interval((per_shot[best] - per_shot[other]).to_numpy(),
-                                                   held_key[per_shot.index].to_numpy(), HORIZON_RESAMPLES,
-                                                   np.random.default_rng(0))
-                differences[f"H{best}-H{other}"] = [round(low, 4), round(high, 4)]
-        ties = [int(k.split("-H")[1]) for k, (low, _) in differences.items() if low <= 0]
+        differences, ties = {}, []
+        for other in (h for h in HORIZONS if h != best):
+            _, low, high = group_mean_interval((per_shot[best] - per_shot[other]).to_numpy(),
+                                               held_key[per_shot.index].to_numpy(), HORIZON_RESAMPLES,
+                                               np.random.default_rng(0))
+            differences[f"H{best}-H{other}"] = [round(low, 4), round(high, 4)]
+            if low <= 0:
+                ties.append(other)
         study[player] = {"true_horizon": int(players[player]["horizon"]), "picked": best,
                          "clear": not ties, "not_distinguishable_from": ties,
                          "held_out_log_likelihood": {f"H{h}": round(float(v), 4) for h, v in means.items()},

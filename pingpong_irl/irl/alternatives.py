@@ -188,10 +188,14 @@ class AlternativeSampler:
         states = stroke_states(strokes)
         self.state_columns = states.columns
         self.state_scale = states.scale(rows)
-        actions = observed_actions(strokes)[rows]
-        self.action_scale = StateScale.of(actions, ACTION_COLUMNS)
-        inputs = np.hstack([self.state_scale.transform(states.values.to_numpy(dtype=float)[rows]),
-                            self.action_scale.transform(actions)])
+        state_values, actions = states.values.to_numpy(dtype=float), observed_actions(strokes)
+        self.action_scale = StateScale.of(actions[rows], ACTION_COLUMNS)
+
+        def inputs_of(picked: np.ndarray) -> np.ndarray:
+            return np.hstack([self.state_scale.transform(state_values[picked]),
+                              self.action_scale.transform(actions[picked])])
+
+        inputs = inputs_of(rows)
         outcomes = strokes["outcome"].cat.codes.to_numpy()[rows]
         targets = np.column_stack([outcomes == OUTCOME_CODES["winner"], outcomes >= OUTCOME_CODES["net"]])
         k = default_neighbours(len(rows)) if self.k_neighbors is None else int(self.k_neighbors)
@@ -200,12 +204,10 @@ class AlternativeSampler:
             inputs, targets.astype(float))
         if self._later:
             own = rows if continuation_rows is None else np.asarray(continuation_rows)
-            own_inputs = np.hstack([self.state_scale.transform(states.values.to_numpy(dtype=float)[own]),
-                                    self.action_scale.transform(observed_actions(strokes)[own])])
             k = default_neighbours(len(own)) if self.k_neighbors is None else int(self.k_neighbors)
             self.k_continuation = min(k, len(own))
             self._continuation = KNeighborsRegressor(n_neighbors=self.k_continuation, algorithm="brute").fit(
-                own_inputs, _later_sums(values, members, own))
+                inputs_of(own), _later_sums(values, members, own))
         return self
 
     def _inputs(self, strokes: pd.DataFrame, rows: np.ndarray, actions: np.ndarray) -> np.ndarray:
