@@ -13,12 +13,12 @@ flight (its decay over a 1 s flight is a few per cent and is neglected).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.interpolate import RegularGridInterpolator
 
 from .table import BALL_MASS, BALL_RADIUS, GRAVITY, NET_HEIGHT
 
@@ -157,13 +157,13 @@ def launch(hit: np.ndarray, bounce_xy: np.ndarray, speed: np.ndarray, topspin: n
     target = np.asarray(bounce_xy, dtype=float)
     delta = target - hit[..., :2]
     distance = np.hypot(delta[..., 0], delta[..., 1])
-    shape = np.broadcast_shapes(distance.shape, np.shape(speed), np.shape(topspin))
+    speed = np.asarray(speed, dtype=float)
+    topspin = np.asarray(topspin, dtype=float)
+    values = _interpolator()(speed, distance, hit[..., 2] - BALL_RADIUS, topspin)
+    shape = values.shape[:-1]
+    speed = np.broadcast_to(speed, shape)
     distance = np.broadcast_to(distance, shape)
-    drop = np.broadcast_to(hit[..., 2] - BALL_RADIUS, shape)
-    speed = np.broadcast_to(np.asarray(speed, dtype=float), shape)
-    topspin = np.broadcast_to(np.asarray(topspin, dtype=float), shape)
-    points = np.stack([speed, distance, drop, topspin], axis=-1).reshape(-1, 4)
-    values = _interpolator()(points).reshape(*shape, 4)
+    topspin = np.broadcast_to(topspin, shape)
     elevation, flight_time, along, vertical = (values[..., k] for k in range(4))
     direction = np.broadcast_to(delta / np.where(distance > 0, distance, 1.0)[..., None], (*shape, 2))
     cos, sin = np.cos(elevation), np.sin(elevation)
@@ -187,10 +187,8 @@ def landing(position: np.ndarray, velocity: np.ndarray, topspin: np.ndarray | fl
     horizontal = np.hypot(velocity[..., 0], velocity[..., 1])
     speed = np.sqrt(horizontal**2 + velocity[..., 2] ** 2)
     elevation = np.arctan2(velocity[..., 2], horizontal)
-    shape = np.broadcast_shapes(speed.shape, np.shape(topspin), position.shape[:-1])
-    points = np.stack([np.broadcast_to(a, shape) for a in
-                       (speed, elevation, position[..., 2] - BALL_RADIUS, np.asarray(topspin, dtype=float))], axis=-1)
-    values = _forward_interpolator()(points.reshape(-1, 4)).reshape(*shape, 4)
+    values = _forward_interpolator()(speed, elevation, position[..., 2] - BALL_RADIUS,
+                                     np.asarray(topspin, dtype=float))
     direction = velocity[..., :2] / np.where(horizontal > 0, horizontal, 1.0)[..., None]
     bounce = position[..., :2] + values[..., 0:1] * direction
     landing_velocity = np.concatenate([values[..., 2:3] * direction, values[..., 3:4]], axis=-1)
@@ -315,21 +313,61 @@ def _build_launch_table(constants: tuple) -> LaunchTable:
                        tables["along"], tables["vertical"], elevations, forward)
 
 
+class GridLookup:
+    """Multilinear interpolation of vector values on a rectilinear grid; NaN outside it.
+
+    The same arithmetic as scipy's ``RegularGridInterpolator(method="linear",
+    bounds_error=False, fill_value=nan)`` (cell search, normalised distances, corner
+    weights multiplied and summed in the same order, so the values are the same), in a
+    few whole-array operations: the planner calls it thousands of times on small arrays,
+    where scipy's per-call and per-corner overhead dominated.
+    """
+
+    def __init__(self, grid: tuple[np.ndarray, ...], values: np.ndarray):
+        self.grid = tuple(np.asarray(axis, dtype=float) for axis in grid)
+        shape = tuple(len(axis) for axis in self.grid)
+        self.flat = np.ascontiguousarray(values, dtype=float).reshape(math.prod(shape), -1)
+        self.strides = [math.prod(shape[k + 1:]) for k in range(len(shape))]
+        corners = np.array(list(itertools.product((0, 1), repeat=len(shape))))
+        self.offsets = corners @ np.array(self.strides)
+        """Flat-index offset of every cell corner, in scipy's order (last axis fastest)."""
+
+    def __call__(self, *coordinates: np.ndarray) -> np.ndarray:
+        """Give the interpolated values (*broadcast shape, m) at the points given axis by axis."""
+        coordinates = np.broadcast_arrays(*(np.asarray(c, dtype=float) for c in coordinates))
+        base = 0
+        weights = None
+        outside = None
+        for k, (axis, x, stride) in enumerate(zip(self.grid, coordinates, self.strides)):
+            index = np.clip(np.searchsorted(axis, x, side="right") - 1, 0, len(axis) - 2)
+            low = axis[index]
+            share = (x - low) / (axis[index + 1] - low)
+            pair = np.stack([1 - share, share])  # weights of the cell's lower and upper corner
+            weights = pair if weights is None else weights[(slice(None),) * k + (None,)] * pair
+            base = base + index * stride
+            off = ~((x >= axis[0]) & (x <= axis[-1]))  # out of the grid, or NaN
+            outside = off if outside is None else outside | off
+        shape = coordinates[0].shape
+        corner_weights = weights.reshape(len(self.offsets), *shape)
+        corner_values = self.flat[base[None] + self.offsets.reshape(-1, *(1,) * len(shape))]
+        value = np.add.reduce(corner_values * corner_weights[..., None], axis=0, initial=0.0)
+        value[outside] = np.nan
+        return value
+
+
 @lru_cache(maxsize=1)
-def _interpolator() -> RegularGridInterpolator:
+def _interpolator() -> GridLookup:
     """Give one linear interpolator of the four launch-table quantities (NaN outside the table)."""
     table = launch_table()
     values = np.stack([table.elevation, table.flight_time, table.landing_along, table.landing_vertical], axis=-1)
-    return RegularGridInterpolator((table.speeds, table.distances, table.drops, table.topspins), values,
-                                   bounds_error=False, fill_value=np.nan)
+    return GridLookup((table.speeds, table.distances, table.drops, table.topspins), values)
 
 
 @lru_cache(maxsize=1)
-def _forward_interpolator() -> RegularGridInterpolator:
+def _forward_interpolator() -> GridLookup:
     """Give a linear interpolator of the forward flights (distance, time, landing velocity)."""
     table = launch_table()
-    return RegularGridInterpolator((table.speeds, table.elevations, table.drops, table.topspins), table.forward,
-                                   bounds_error=False, fill_value=np.nan)
+    return GridLookup((table.speeds, table.elevations, table.drops, table.topspins), table.forward)
 
 
 def _descending_crossings(speeds: np.ndarray, elevations: np.ndarray, topspins: np.ndarray,
