@@ -155,23 +155,46 @@ def launch(hit: np.ndarray, bounce_xy: np.ndarray, speed: np.ndarray, topspin: n
     """
     hit = np.asarray(hit, dtype=float)
     target = np.asarray(bounce_xy, dtype=float)
-    delta = target - hit[..., :2]
-    distance = np.hypot(delta[..., 0], delta[..., 1])
-    speed = np.asarray(speed, dtype=float)
-    topspin = np.asarray(topspin, dtype=float)
-    values = _interpolator()(speed, distance, hit[..., 2] - BALL_RADIUS, topspin)
-    shape = values.shape[:-1]
-    speed = np.broadcast_to(speed, shape)
-    distance = np.broadcast_to(distance, shape)
-    topspin = np.broadcast_to(topspin, shape)
+    return launch_between(hit[..., 0], hit[..., 1], hit[..., 2], target[..., 0], target[..., 1], speed, topspin)
+
+
+def launch_between(hit_x: np.ndarray, hit_y: np.ndarray, hit_z: np.ndarray, target_x: np.ndarray,
+                   target_y: np.ndarray, speed: np.ndarray, topspin: np.ndarray | float = 0.0) -> Launch:
+    """Give :func:`launch` for coordinates passed one by one, all broadcasting against each other.
+
+    The planner holds hit points per situation and targets per candidate: passing them
+    apart saves stacking them into (..., 3) and (..., 2) arrays first.
+    """
+    dx, dy = np.subtract(target_x, hit_x), np.subtract(target_y, hit_y)
+    distance = np.hypot(dx, dy)
+    values = _interpolator()(speed, distance, np.subtract(hit_z, BALL_RADIUS), topspin)
     elevation, flight_time, along, vertical = (values[..., k] for k in range(4))
-    direction = np.broadcast_to(delta / np.where(distance > 0, distance, 1.0)[..., None], (*shape, 2))
+    norm = np.where(distance > 0, distance, 1.0)
+    ux, uy = dx / norm, dy / norm
     cos, sin = np.cos(elevation), np.sin(elevation)
-    velocity = np.stack([speed * cos * direction[..., 0], speed * cos * direction[..., 1], speed * sin], axis=-1)
-    landing = np.stack([along * direction[..., 0], along * direction[..., 1], vertical], axis=-1)
-    spin = topspin_vector(direction, topspin)
-    clearance = _net_clearance(hit, target, distance, elevation, along, vertical)
+    forward = speed * cos
+    velocity = _vectors(forward * ux, forward * uy, speed * sin)
+    landing = _vectors(along * ux, along * uy, vertical)
+    spin = _topspin_along(ux, uy, topspin, elevation.shape)
+    clearance = _net_clearance(hit_x, hit_z, target_x, distance, elevation, along, vertical)
     return Launch(velocity, spin, elevation, flight_time, landing, clearance, np.isfinite(elevation))
+
+
+def _vectors(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Give components that broadcast against each other as one array of vectors (..., 3)."""
+    out = np.empty((*np.broadcast_shapes(np.shape(x), np.shape(y), np.shape(z)), 3))
+    out[..., 0], out[..., 1], out[..., 2] = x, y, z
+    return out
+
+
+def _topspin_along(ux: np.ndarray, uy: np.ndarray, topspin: np.ndarray | float, shape: tuple[int, ...]
+                   ) -> np.ndarray:
+    """Give :func:`topspin_vector` of directions (ux, uy) as arrays of ``shape`` (..., 3), without stacking."""
+    norm = np.sqrt(ux * ux + uy * uy)  # the same rounding as topspin_vector's sum over the two components
+    safe = np.where(norm > 0, norm, 1.0)
+    spin = np.zeros((*shape, 3))
+    spin[..., 0], spin[..., 1] = -(uy / safe) * topspin, ux / safe * topspin
+    return spin
 
 
 def landing(position: np.ndarray, velocity: np.ndarray, topspin: np.ndarray | float = 0.0
@@ -227,23 +250,22 @@ def launch_velocity(hit: np.ndarray, bounce_xy: np.ndarray, speed: np.ndarray,
     return launch(hit, bounce_xy, speed, topspin).velocity
 
 
-def _net_clearance(hit: np.ndarray, target: np.ndarray, distance: np.ndarray, elevation: np.ndarray,
+def _net_clearance(x0: np.ndarray, z0: np.ndarray, x1: np.ndarray, distance: np.ndarray, elevation: np.ndarray,
                    along: np.ndarray, vertical: np.ndarray) -> np.ndarray:
     """Give the ball's clearance over the net from a cubic Hermite path between hit and bounce.
 
     The path's height over the horizontal distance s has the launch slope at the hit and
     the landing slope at the bounce; it crosses the net where x = 0. Shots that do not
-    cross the net (both ends on one side) get +inf.
+    cross the net (both ends on one side) get +inf. ``x0``, ``z0`` (hit) and ``x1``
+    (bounce) broadcast against the other arrays.
     """
-    x0 = np.broadcast_to(hit[..., 0], distance.shape)
-    x1 = np.broadcast_to(target[..., 0], distance.shape)
-    z0 = np.broadcast_to(hit[..., 2], distance.shape)
     with np.errstate(invalid="ignore", divide="ignore"):
-        u = np.where((x0 < 0) != (x1 < 0), -x0 / (x1 - x0), np.nan)
+        u = np.where((np.less(x0, 0) != np.less(x1, 0)), -x0 / np.subtract(x1, x0), np.nan)
         slope0 = np.tan(elevation) * distance
         slope1 = vertical / along * distance
-    h00, h10 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u
-    h01, h11 = -2 * u**3 + 3 * u**2, u**3 - u**2
+    u2, u3 = u**2, u**3
+    h00, h10 = 2 * u3 - 3 * u2 + 1, u3 - 2 * u2 + u
+    h01, h11 = -2 * u3 + 3 * u2, u3 - u2
     height = h00 * z0 + h10 * slope0 + h01 * BALL_RADIUS + h11 * slope1
     return np.where(np.isnan(u), np.inf, height - BALL_RADIUS - NET_HEIGHT)
 
@@ -334,23 +356,23 @@ class GridLookup:
 
     def __call__(self, *coordinates: np.ndarray) -> np.ndarray:
         """Give the interpolated values (*broadcast shape, m) at the points given axis by axis."""
-        coordinates = np.broadcast_arrays(*(np.asarray(c, dtype=float) for c in coordinates))
+        coordinates = np.broadcast_arrays(*coordinates)
+        shape = coordinates[0].shape
         base = 0
         weights = None
-        outside = None
+        outside = False
         for k, (axis, x, stride) in enumerate(zip(self.grid, coordinates, self.strides)):
-            index = np.clip(np.searchsorted(axis, x, side="right") - 1, 0, len(axis) - 2)
+            index = np.minimum(np.maximum(np.searchsorted(axis, x, side="right") - 1, 0), len(axis) - 2)
             low = axis[index]
-            share = (x - low) / (axis[index + 1] - low)
-            pair = np.stack([1 - share, share])  # weights of the cell's lower and upper corner
+            pair = np.empty((2, *shape))  # weights of the cell's lower and upper corner on this axis
+            np.divide(x - low, axis[index + 1] - low, out=pair[1, ...])
+            np.subtract(1, pair[1], out=pair[0, ...])
             weights = pair if weights is None else weights[(slice(None),) * k + (None,)] * pair
             base = base + index * stride
-            off = ~((x >= axis[0]) & (x <= axis[-1]))  # out of the grid, or NaN
-            outside = off if outside is None else outside | off
-        shape = coordinates[0].shape
-        corner_weights = weights.reshape(len(self.offsets), *shape)
-        corner_values = self.flat[base[None] + self.offsets.reshape(-1, *(1,) * len(shape))]
-        value = np.add.reduce(corner_values * corner_weights[..., None], axis=0, initial=0.0)
+            outside = outside | ~((x >= axis[0]) & (x <= axis[-1]))  # out of the grid, or NaN
+        corners = np.take(self.flat, base + self.offsets.reshape(-1, *(1,) * len(shape)), axis=0)
+        corners *= weights.reshape(len(self.offsets), *shape, 1)
+        value = np.add.reduce(corners, axis=0, initial=0.0)
         value[outside] = np.nan
         return value
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import ndtr
 
-from ..ballistics import launch
+from ..ballistics import launch_between
 from ..features import FEATURE_NAMES, shot_features
 from ..table import HALF_LENGTH, HALF_WIDTH
 from .footwork import OFF_BALANCE, Reception, receive
@@ -173,9 +173,8 @@ def shots_to(situation: Situation, target_x: np.ndarray, target_y: np.ndarray, s
              player: PlayerProfile) -> Shots:
     """Give the launches of shots from the situation's hit point to the targets."""
     topspin = np.minimum(player.topspin_per_speed * speed, MAX_TOPSPIN)
-    hit = np.stack(np.broadcast_arrays(situation.hit_x[..., None], situation.hit_y[..., None],
-                                       situation.hit_z[..., None]), axis=-1)
-    flight = launch(hit, np.stack([target_x, target_y], axis=-1), speed, topspin)
+    flight = launch_between(situation.hit_x[..., None], situation.hit_y[..., None], situation.hit_z[..., None],
+                            target_x, target_y, speed, topspin)
     feasible = flight.feasible & (flight.net_clearance > 0.0)
     return Shots(target_x, target_y, speed, topspin, flight.velocity, flight.spin, flight.flight_time,
                  flight.landing_velocity, flight.net_clearance, feasible)
@@ -333,10 +332,10 @@ def _next_situation(hitter: PlayerProfile, receiver: PlayerProfile, reception, b
     return may come to either side of the middle.
     """
     speed = receiver.min_speed + (speed_cap(receiver, reception.comfort) - receiver.min_speed) / 2.0
-    start = np.stack(np.broadcast_arrays(-ball.x, -ball.y, ball.z), axis=-1)  # the receiver's frame
-    target = np.stack(np.broadcast_arrays(np.full_like(speed, RETURN_TARGET_X), np.zeros_like(speed)), axis=-1)
-    back = launch(start, target, speed, np.minimum(receiver.topspin_per_speed * speed, MAX_TOPSPIN))
-    heading = np.arctan2(-start[..., 1], RETURN_TARGET_X - start[..., 0])
+    start_x, start_y = -ball.x, -ball.y  # the receiver's frame
+    back = launch_between(start_x, start_y, ball.z, RETURN_TARGET_X, 0.0, speed,
+                          np.minimum(receiver.topspin_per_speed * speed, MAX_TOPSPIN))
+    heading = np.arctan2(-start_y, RETURN_TARGET_X - start_x)
     meet = hitting_point(RETURN_TARGET_X, 0.0, heading, back.landing_velocity, back.spin, hitter.depth)
     time = np.where(np.isfinite(back.flight_time), back.flight_time, 0.6) + meet.after
     hitter_home = hitter.home_y  # in the receiver's frame the hitter's right-hand side is +y
