@@ -12,7 +12,7 @@ bounce the source did not measure gets NaN there (cells from ``bounce_cell`` if 
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -178,7 +178,8 @@ _SHOT_COLUMNS = ("hit_x", "hit_y", "vx", "vy", "vz", "bounce_x", "bounce_y", "re
 
 def shot_features(columns: Mapping[str, np.ndarray], outcome: np.ndarray, forehand: np.ndarray | float = 1.0,
                   *, given_cell: np.ndarray | None = None, smash_threshold: float = DEFAULT_SMASH_THRESHOLD,
-                  elbow_offset: float = DEFAULT_ELBOW_OFFSET) -> dict[str, np.ndarray]:
+                  elbow_offset: float = DEFAULT_ELBOW_OFFSET,
+                  only: Collection[str] | None = None) -> dict[str, np.ndarray]:
     """Give every documented feature as arrays, from stroke columns in the project frame.
 
     The array-level core of :func:`compute_features`, for callers that score many
@@ -187,7 +188,10 @@ def shot_features(columns: Mapping[str, np.ndarray], outcome: np.ndarray, foreha
     (absent ones count as NaN); ``outcome`` holds :data:`OUTCOME_CODES`; ``forehand`` is
     +1 for a right-handed receiver and −1 for a left-handed one; ``given_cell`` holds
     indices into the nine cells (−1: none) used where the bounce was not measured.
+    ``only`` names the features wanted (default: all): the planner scores thousands of
+    shots on a few weighed features and need not compute the others.
     """
+    wanted = set(FEATURE_NAMES if only is None else only)
     outcome = np.asarray(outcome)
     shape = np.broadcast_shapes(*(np.shape(v) for v in columns.values()), outcome.shape)
 
@@ -198,7 +202,6 @@ def shot_features(columns: Mapping[str, np.ndarray], outcome: np.ndarray, foreha
     forehand = np.broadcast_to(np.asarray(forehand, dtype=float), shape)
     sign = hitter_side_sign(get("hit_x"), get("vx"), get("bounce_x"))
     bx, by = sign * get("bounce_x"), sign * get("bounce_y")
-    vx, vy, vz = sign * get("vx"), sign * get("vy"), get("vz")
     failed = outcome >= 2
     placed = np.isfinite(bx) & np.isfinite(by) & (bx > 0.0) & ~failed
     bx_in = np.clip(bx, 0.0, HALF_LENGTH)
@@ -206,33 +209,48 @@ def shot_features(columns: Mapping[str, np.ndarray], outcome: np.ndarray, foreha
     values: dict[str, np.ndarray] = {}
 
     # Table cells: from the bounce where measured, else from the source's placement cell.
-    depth, side = cell_indices(bx_in, forehand * by_in)
-    cell_code = np.where(placed, depth * 3 + side, np.where(failed, -1, -2))
-    if given_cell is not None:
-        cell_code = np.where((cell_code == -2) & (given_cell >= 0), given_cell, cell_code)
-    unknown = cell_code == -2
-    for k, name in enumerate(CELL_FEATURES):
-        values[name] = np.where(unknown, np.nan, (cell_code == k).astype(float))
+    if not wanted.isdisjoint(CELL_FEATURES):
+        depth, side = cell_indices(bx_in, forehand * by_in)
+        cell_code = np.where(placed, depth * 3 + side, np.where(failed, -1, -2))
+        if given_cell is not None:
+            cell_code = np.where((cell_code == -2) & (given_cell >= 0), given_cell, cell_code)
+        unknown = cell_code == -2
+        for k, name in enumerate(CELL_FEATURES):
+            if name in wanted:
+                values[name] = np.where(unknown, np.nan, (cell_code == k).astype(float))
 
     def placement(value: np.ndarray) -> np.ndarray:
         return np.where(placed, value, np.where(failed, 0.0, np.nan))
 
-    values["edge_side"] = placement(HALF_WIDTH - np.abs(by_in))
-    values["edge_end"] = placement(HALF_LENGTH - bx_in)
+    if "edge_side" in wanted:
+        values["edge_side"] = placement(HALF_WIDTH - np.abs(by_in))
+    if "edge_end" in wanted:
+        values["edge_end"] = placement(HALF_LENGTH - bx_in)
     ry = sign * get("receiver_y")
     offset = by_in - ry
-    values["opp_distance"] = placement(np.abs(offset))
-    values["opp_motion"] = placement(sign * get("receiver_vy") * np.sign(offset))
-    speed = np.sqrt(vx * vx + vy * vy + vz * vz)
-    values["ball_speed"] = speed
-    values["angle_lateral"] = -forehand * np.arctan2(vy, vx)
-    values["angle_elevation"] = np.arctan2(vz, np.hypot(vx, vy))
-    values["elbow_distance"] = placement(_elbow_distance(
-        sign * get("hit_x"), sign * get("hit_y"), bx_in, by_in, sign * get("receiver_x"), ry,
-        sign * get("receiver_elbow_y"), forehand, elbow_offset))
-    values["smash"] = np.where(np.isnan(speed), np.nan, (speed >= smash_threshold).astype(float))
-    values["won"] = (outcome == 1).astype(float)
-    values["lost"] = failed.astype(float)
+    if "opp_distance" in wanted:
+        values["opp_distance"] = placement(np.abs(offset))
+    if "opp_motion" in wanted:
+        values["opp_motion"] = placement(sign * get("receiver_vy") * np.sign(offset))
+    if not wanted.isdisjoint(("ball_speed", "angle_lateral", "angle_elevation", "smash")):
+        vx, vy, vz = sign * get("vx"), sign * get("vy"), get("vz")
+        speed = np.sqrt(vx * vx + vy * vy + vz * vz)
+        if "ball_speed" in wanted:
+            values["ball_speed"] = speed
+        if "angle_lateral" in wanted:
+            values["angle_lateral"] = -forehand * np.arctan2(vy, vx)
+        if "angle_elevation" in wanted:
+            values["angle_elevation"] = np.arctan2(vz, np.hypot(vx, vy))
+    if "elbow_distance" in wanted:
+        values["elbow_distance"] = placement(_elbow_distance(
+            sign * get("hit_x"), sign * get("hit_y"), bx_in, by_in, sign * get("receiver_x"), ry,
+            sign * get("receiver_elbow_y"), forehand, elbow_offset))
+    if "smash" in wanted:
+        values["smash"] = np.where(np.isnan(speed), np.nan, (speed >= smash_threshold).astype(float))
+    if "won" in wanted:
+        values["won"] = (outcome == 1).astype(float)
+    if "lost" in wanted:
+        values["lost"] = failed.astype(float)
     return values
 
 

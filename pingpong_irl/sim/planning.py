@@ -192,7 +192,10 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
                "vz": shots.velocity[..., 2], "bounce_x": tx, "bounce_y": ty, "receiver_x": receiver_line,
                "receiver_y": receiver_y, "receiver_vy": receiver_vy,
                "receiver_elbow_y": receiver_y + receiver.forehand * 0.2}
-    planned = shot_features(columns, np.zeros(tx.shape, dtype=np.int8), receiver.forehand)
+    weights = hitter.weights
+    weighed = [name for name in FEATURE_NAMES if weights.get(name, 0.0) != 0.0]
+    placed = [name for name in weighed if name not in ("won", "lost")]  # won and lost: from the odds below
+    planned = shot_features(columns, np.zeros(tx.shape, dtype=np.int8), receiver.forehand, only=placed)
 
     # Own error: the target error (and the flight model's own small error) spills over a
     # line or into the net.
@@ -223,8 +226,6 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
     p_win = p_in - reached
     p_continue = reached * (1.0 - fails)
 
-    weights = hitter.weights
-    weighed = [name for name in FEATURE_NAMES if weights.get(name, 0.0) != 0.0]
     # Expected features of the weighed features only (the others do not change a decision).
     expected = {name: planned[name] * (1.0 if name in ACTION_FEATURES else p_in) for name in weighed
                 if name not in ("won", "lost")}
