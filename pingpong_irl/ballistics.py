@@ -229,18 +229,20 @@ def table_bounce(velocity: np.ndarray, spin: np.ndarray, restitution: float = TA
     v = np.array(velocity, dtype=float)
     w = np.array(spin, dtype=float)
     # Velocity of the contact point (the ball's bottom, −r ẑ from its centre): v + ω × (−r ẑ).
-    slip = v[..., :2] + BALL_RADIUS * np.stack([-w[..., 1], w[..., 0]], axis=-1)
-    slip_speed = np.hypot(slip[..., 0], slip[..., 1])
+    slip_x, slip_y = v[..., 0] + BALL_RADIUS * -w[..., 1], v[..., 1] + BALL_RADIUS * w[..., 0]
+    slip_speed = np.hypot(slip_x, slip_y)
     normal = (1.0 + restitution) * np.abs(v[..., 2])
     ratio = 1.0 + 1.0 / MOMENT_OF_INERTIA_FACTOR
     impulse = np.minimum(slip_speed / ratio, friction * normal)
-    unit = slip / np.where(slip_speed > 0, slip_speed, 1.0)[..., None]
-    v[..., :2] -= impulse[..., None] * unit
+    safe = np.where(slip_speed > 0, slip_speed, 1.0)
+    unit_x, unit_y = slip_x / safe, slip_y / safe
+    v[..., 0] -= impulse * unit_x
+    v[..., 1] -= impulse * unit_y
     v[..., 2] = restitution * np.abs(v[..., 2])
     # Δω = (r_b × P)/I with r_b = −r ẑ and P = −impulse · unit: (impulse / (k r)) ẑ × unit.
     turn = impulse / (MOMENT_OF_INERTIA_FACTOR * BALL_RADIUS)
-    w[..., 0] += turn * -unit[..., 1]
-    w[..., 1] += turn * unit[..., 0]
+    w[..., 0] += turn * -unit_y
+    w[..., 1] += turn * unit_x
     return v, w
 
 

@@ -218,8 +218,8 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
                      receiver_vy[..., None], np.abs(ball.y - elbow), ball.speed, ball.forward,
                      reaction_time=receiver.reaction_time, acceleration=receiver.max_lateral_acceleration,
                      top_speed=receiver.max_lateral_speed, reach=receiver.reach)
-    reception = Reception(*(getattr(points, f).mean(axis=-1) for f in Reception.__dataclass_fields__))
-    ball = BallAtLine(*(getattr(ball, f).mean(axis=-1) for f in BallAtLine.__dataclass_fields__))
+    reception = Reception(*(_mean_last(getattr(points, f)) for f in Reception.__dataclass_fields__))
+    ball = BallAtLine(*(_mean_last(getattr(ball, f)) for f in BallAtLine.__dataclass_fields__))
     reached = p_in * reception.reach_probability
     fails = np.clip((RETURN_FAILURE + 0.6 * (1.0 - reception.comfort) ** 2) * receiver.execution_noise / 0.05,
                     0.0, 0.9)
@@ -227,15 +227,13 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
     p_continue = reached * (1.0 - fails)
 
     # Expected features of the weighed features only (the others do not change a decision).
-    expected = {name: planned[name] * (1.0 if name in ACTION_FEATURES else p_in) for name in weighed
-                if name not in ("won", "lost")}
+    expected = {name: planned[name] * (1.0 if name in ACTION_FEATURES else p_in) for name in placed}
     forced = reached * fails  # the receiver gets there but its return fails: a winner too
     expected["won"] = p_win + forced
     expected["lost"] = 1.0 - p_in
-    kept = sum((weights[name] * np.nan_to_num(planned[name]) for name in weighed if name not in ("won", "lost")),
-               np.zeros(tx.shape))
+    kept = sum((weights[name] * _nan_to_zero(planned[name]) for name in placed), np.zeros(tx.shape))
     action = sum((weights[name] * planned[name] for name in weighed if name in ACTION_FEATURES), np.zeros(tx.shape))
-    gain = sum((weights[name] * np.nan_to_num(expected[name]) for name in weighed), np.zeros(tx.shape))
+    gain = sum((weights[name] * _nan_to_zero(expected[name]) for name in weighed), np.zeros(tx.shape))
     w_won, w_lost = weights.get("won", 0.0), weights.get("lost", 0.0)
     ending = (1.0 - p_in) * (action + w_lost) + (p_win + forced) * (kept + w_won)
     if not look_ahead:
@@ -355,5 +353,15 @@ def _next_situation(hitter: PlayerProfile, receiver: PlayerProfile, reception, b
     receiver_vy = np.clip((receiver_home - reception.body_y) / RECOVERY_TIME, -receiver.max_lateral_speed,
                           receiver.max_lateral_speed) * (share < 1.0)
     # Back to the hitter's frame (turn the receiver's frame by 180°).
-    situation = Situation(-meet.x, -meet.y, meet.z, hitter_meets.comfort.mean(axis=-1), receiver_y, receiver_vy)
-    return situation, hitter_meets.reach_probability.mean(axis=-1)
+    situation = Situation(-meet.x, -meet.y, meet.z, _mean_last(hitter_meets.comfort), receiver_y, receiver_vy)
+    return situation, _mean_last(hitter_meets.reach_probability)
+
+
+def _mean_last(values: np.ndarray) -> np.ndarray:
+    """Give ``values.mean(axis=-1)`` (the same sum and division) without ``ndarray.mean``'s overhead on small arrays."""
+    return np.add.reduce(values, axis=-1) / values.shape[-1]
+
+
+def _nan_to_zero(values: np.ndarray) -> np.ndarray:
+    """Give ``values`` with NaN as 0: ``np.nan_to_num`` for the planner's arrays, which hold no infinities, cheaper."""
+    return np.where(np.isnan(values), 0.0, values)
