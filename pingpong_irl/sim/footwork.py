@@ -11,6 +11,7 @@ moving the wrong way; a low comfort makes fast shots risky (see the planner's no
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -101,11 +102,14 @@ def recover(position: float, velocity: float, home: float, duration: float, acce
     """
     y, v = float(position), float(velocity)
     remaining = max(float(duration), 0.0)
-    while remaining > 1e-12:  # a short loop over 10 ms steps of one player, not over strokes
+    while remaining > 1e-12:  # a short loop over 10 ms steps of one player, in plain floats (numpy calls cost more)
         dt = min(step, remaining)
         gap = home - y
-        wanted = np.sign(gap) * min(top_speed, np.sqrt(2.0 * acceleration * abs(gap)))
-        change = np.clip(wanted - v, -acceleration * dt, acceleration * dt)
+        direction = 1.0 if gap > 0 else -1.0 if gap < 0 else 0.0
+        wanted = direction * min(top_speed, math.sqrt(2.0 * acceleration * abs(gap)))
+        limit = acceleration * dt
+        change = wanted - v
+        change = -limit if change < -limit else limit if change > limit else change  # np.clip's rule, ties kept
         v_new = v + change
         y += 0.5 * (v + v_new) * dt
         v = v_new
