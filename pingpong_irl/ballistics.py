@@ -349,34 +349,36 @@ class GridLookup:
 
     def __init__(self, grid: tuple[np.ndarray, ...], values: np.ndarray):
         self.grid = tuple(np.asarray(axis, dtype=float) for axis in grid)
+        self.interior = tuple(axis[1:-1] for axis in self.grid)
+        """Inner nodes: searching them gives the cell index clipped to the grid's cells in one call."""
         shape = tuple(len(axis) for axis in self.grid)
         self.flat = np.ascontiguousarray(values, dtype=float).reshape(math.prod(shape), -1)
         self.strides = [math.prod(shape[k + 1:]) for k in range(len(shape))]
         corners = np.array(list(itertools.product((0, 1), repeat=len(shape))))
         self.offsets = corners @ np.array(self.strides)
         """Flat-index offset of every cell corner, in scipy's order (last axis fastest)."""
+        self.expand = [(slice(None),) * k + (None,) for k in range(len(shape))]
+        """Index that opens a new corner axis after the first k (for the outer product of the weights)."""
 
     def __call__(self, *coordinates: np.ndarray) -> np.ndarray:
         """Give the interpolated values (*broadcast shape, m) at the points given axis by axis."""
-        coordinates = np.broadcast_arrays(*coordinates)
-        shape = coordinates[0].shape
+        shape = np.broadcast(*coordinates).shape
         base = 0
         weights = None
         outside = False
-        for k, (axis, x, stride) in enumerate(zip(self.grid, coordinates, self.strides)):
-            index = np.minimum(np.maximum(np.searchsorted(axis, x, side="right") - 1, 0), len(axis) - 2)
+        for axis, inner, x, stride, expand in zip(self.grid, self.interior, coordinates, self.strides, self.expand):
+            index = np.searchsorted(inner, x, side="right")  # lower node of the cell, 0 … n − 2
             low = axis[index]
             pair = np.empty((2, *shape))  # weights of the cell's lower and upper corner on this axis
-            np.divide(x - low, axis[index + 1] - low, out=pair[1, ...])
+            np.divide(np.subtract(x, low), axis[index + 1] - low, out=pair[1, ...])
             np.subtract(1, pair[1], out=pair[0, ...])
-            weights = pair if weights is None else weights[(slice(None),) * k + (None,)] * pair
+            weights = pair if weights is None else weights[expand] * pair
             base = base + index * stride
-            outside = outside | ~((x >= axis[0]) & (x <= axis[-1]))  # out of the grid, or NaN
+            outside = outside | (np.less(x, axis[0]) | np.greater(x, axis[-1]))  # NaN comes out NaN by itself
         corners = np.take(self.flat, base + self.offsets.reshape(-1, *(1,) * len(shape)), axis=0)
         corners *= weights.reshape(len(self.offsets), *shape, 1)
         value = np.add.reduce(corners, axis=0, initial=0.0)
-        value[outside] = np.nan
-        return value
+        return np.where(np.asarray(outside)[..., None], np.nan, value)
 
 
 @lru_cache(maxsize=1)

@@ -193,7 +193,7 @@ def shot_features(columns: Mapping[str, np.ndarray], outcome: np.ndarray, foreha
     """
     wanted = set(FEATURE_NAMES if only is None else only)
     outcome = np.asarray(outcome)
-    shape = np.broadcast_shapes(*(np.shape(v) for v in columns.values()), outcome.shape)
+    shape = np.broadcast(*columns.values(), outcome).shape
 
     def get(name: str) -> np.ndarray:
         value = columns.get(name)

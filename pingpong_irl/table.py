@@ -86,7 +86,9 @@ def cell_indices(bounce_x: np.ndarray, lateral_from_right: np.ndarray) -> tuple[
     depth = np.clip(np.ceil(bx / (HALF_LENGTH / 3.0)) - 1.0, 0, 2)
     third = TABLE_WIDTH / 3.0
     side = np.clip(np.floor((HALF_WIDTH - fh) / third), 0, 2)
-    return np.nan_to_num(depth).astype(np.int64), np.nan_to_num(side).astype(np.int64)
+    # NaN (no bounce) → cell 0, as np.nan_to_num would (the clipped values hold no infinities), at less cost.
+    return (np.where(np.isnan(depth), 0.0, depth).astype(np.int64),
+            np.where(np.isnan(side), 0.0, side).astype(np.int64))
 
 
 XY_COLUMNS = ("hit_x", "hit_y", "vx", "vy", "bounce_x", "bounce_y", "spin_x", "spin_y",
