@@ -271,19 +271,34 @@ def window_values(situation: Situation, shots: Shots, hitter: PlayerProfile, rec
 def _value(outlook: Outlook, earlier: np.ndarray, level: int, hitter: PlayerProfile, receiver: PlayerProfile,
            rng: np.random.Generator, n_lookahead: tuple[int, ...]) -> np.ndarray:
     """Window value of the shots of one planning level (recursive over the hitter's own shots)."""
-    horizon = hitter.horizon
-    if level == horizon:
+    if level == hitter.horizon:
         return (earlier + outlook.gain) / level
-    count = n_lookahead[min(level - 1, len(n_lookahead) - 1)]
-    nxt = outlook.next
-    tx, ty, speed = lookahead_targets(hitter, (*outlook.gain.shape, count), nxt.comfort)
-    shots = shots_to(nxt, tx, ty, speed, hitter)
-    later = assess(nxt, shots, hitter, receiver, look_ahead=level + 1 < horizon, sigma_points=LATERAL_SIGMA_POINTS)
     carried = earlier + outlook.kept
+    expected = carried / (level + 1)  # the window's value when the player gets no next shot
+    # Shots after which the rally surely ends (c = 0) weigh their look-ahead by 0: it is not computed.
+    live = outlook.p_continue > 0
+    if live.any():
+        nxt = Situation(*(getattr(outlook.next, f)[live] for f in Situation.__dataclass_fields__))
+        expected[live] = _next_shot_value(nxt, carried[live], level, hitter, receiver, rng, n_lookahead)
+    return (earlier * (1.0 - outlook.p_continue) + outlook.ending) / level + outlook.p_continue * expected
+
+
+def _next_shot_value(nxt: Situation, carried: np.ndarray, level: int, hitter: PlayerProfile,
+                     receiver: PlayerProfile, rng: np.random.Generator, n_lookahead: tuple[int, ...]) -> np.ndarray:
+    """Give the value the player can expect of its window from its next own shot on, one per situation ``nxt``.
+
+    ``carried`` is the sum of the window's rewards before that shot; the next shot is
+    chosen from the look-ahead repertoire by softmax, and a situation with nothing
+    playable ends the window there.
+    """
+    count = n_lookahead[min(level - 1, len(n_lookahead) - 1)]
+    tx, ty, speed = lookahead_targets(hitter, (*carried.shape, count), nxt.comfort)
+    shots = shots_to(nxt, tx, ty, speed, hitter)
+    later = assess(nxt, shots, hitter, receiver, look_ahead=level + 1 < hitter.horizon,
+                   sigma_points=LATERAL_SIGMA_POINTS)
     later_values = _value(later, carried[..., None], level + 1, hitter, receiver, rng, n_lookahead)
     expected = _softmax_expectation(np.where(shots.feasible, later_values, -np.inf), hitter.rationality)
-    expected = np.where(np.isfinite(expected), expected, carried / (level + 1))  # nothing playable: it stops
-    return (earlier * (1.0 - outlook.p_continue) + outlook.ending) / level + outlook.p_continue * expected
+    return np.where(np.isfinite(expected), expected, carried / (level + 1))  # nothing playable: it stops
 
 
 def _softmax_expectation(values: np.ndarray, rationality: float) -> np.ndarray:
