@@ -42,7 +42,7 @@ def hitting_point(bounce_x: np.ndarray, bounce_y: np.ndarray, heading: np.ndarra
     Coordinates in the frame where the ball travels toward +x; the bounce follows the
     rigid-ball model (see :func:`meeting_after_bounce` for the rest).
     """
-    # An infeasible shot's NaN flight bounces as a ball at rest (the table model holds no infinities).
+    # NaN (an infeasible shot's flight) counts as 0, as np.nan_to_num gave: the flight tables hold no infinities.
     velocity, spin_after = table_bounce(np.where(np.isnan(landing_velocity), 0.0, landing_velocity),
                                         np.where(np.isnan(spin), 0.0, spin))
     velocity[..., 2] = np.where(np.isfinite(landing_velocity[..., 2]), velocity[..., 2], 2.0)
