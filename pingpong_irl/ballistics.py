@@ -13,12 +13,12 @@ flight (its decay over a 1 s flight is a few per cent and is neglected).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.interpolate import RegularGridInterpolator
 
 from .table import BALL_MASS, BALL_RADIUS, GRAVITY, NET_HEIGHT
 
@@ -155,23 +155,46 @@ def launch(hit: np.ndarray, bounce_xy: np.ndarray, speed: np.ndarray, topspin: n
     """
     hit = np.asarray(hit, dtype=float)
     target = np.asarray(bounce_xy, dtype=float)
-    delta = target - hit[..., :2]
-    distance = np.hypot(delta[..., 0], delta[..., 1])
-    shape = np.broadcast_shapes(distance.shape, np.shape(speed), np.shape(topspin))
-    distance = np.broadcast_to(distance, shape)
-    drop = np.broadcast_to(hit[..., 2] - BALL_RADIUS, shape)
-    speed = np.broadcast_to(np.asarray(speed, dtype=float), shape)
-    topspin = np.broadcast_to(np.asarray(topspin, dtype=float), shape)
-    points = np.stack([speed, distance, drop, topspin], axis=-1).reshape(-1, 4)
-    values = _interpolator()(points).reshape(*shape, 4)
+    return launch_between(hit[..., 0], hit[..., 1], hit[..., 2], target[..., 0], target[..., 1], speed, topspin)
+
+
+def launch_between(hit_x: np.ndarray, hit_y: np.ndarray, hit_z: np.ndarray, target_x: np.ndarray,
+                   target_y: np.ndarray, speed: np.ndarray, topspin: np.ndarray | float = 0.0) -> Launch:
+    """Give :func:`launch` for coordinates passed one by one, all broadcasting against each other.
+
+    The planner holds hit points per situation and targets per candidate: passing them
+    apart saves stacking them into (..., 3) and (..., 2) arrays first.
+    """
+    dx, dy = np.subtract(target_x, hit_x), np.subtract(target_y, hit_y)
+    distance = np.hypot(dx, dy)
+    values = _interpolator()(speed, distance, np.subtract(hit_z, BALL_RADIUS), topspin)
     elevation, flight_time, along, vertical = (values[..., k] for k in range(4))
-    direction = np.broadcast_to(delta / np.where(distance > 0, distance, 1.0)[..., None], (*shape, 2))
+    norm = np.where(distance > 0, distance, 1.0)
+    ux, uy = dx / norm, dy / norm
     cos, sin = np.cos(elevation), np.sin(elevation)
-    velocity = np.stack([speed * cos * direction[..., 0], speed * cos * direction[..., 1], speed * sin], axis=-1)
-    landing = np.stack([along * direction[..., 0], along * direction[..., 1], vertical], axis=-1)
-    spin = topspin_vector(direction, topspin)
-    clearance = _net_clearance(hit, target, distance, elevation, along, vertical)
+    forward = speed * cos
+    velocity = _vectors(forward * ux, forward * uy, speed * sin)
+    landing = _vectors(along * ux, along * uy, vertical)
+    spin = _topspin_along(ux, uy, topspin, elevation.shape)
+    clearance = _net_clearance(hit_x, hit_z, target_x, distance, elevation, along, vertical)
     return Launch(velocity, spin, elevation, flight_time, landing, clearance, np.isfinite(elevation))
+
+
+def _vectors(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Give components that broadcast against each other as one array of vectors (..., 3)."""
+    out = np.empty((*np.broadcast_shapes(np.shape(x), np.shape(y), np.shape(z)), 3))
+    out[..., 0], out[..., 1], out[..., 2] = x, y, z
+    return out
+
+
+def _topspin_along(ux: np.ndarray, uy: np.ndarray, topspin: np.ndarray | float, shape: tuple[int, ...]
+                   ) -> np.ndarray:
+    """Give :func:`topspin_vector` of directions (ux, uy) as arrays of ``shape`` (..., 3), without stacking."""
+    norm = np.sqrt(ux * ux + uy * uy)  # the same rounding as topspin_vector's sum over the two components
+    safe = np.where(norm > 0, norm, 1.0)
+    spin = np.zeros((*shape, 3))
+    spin[..., 0], spin[..., 1] = -(uy / safe) * topspin, ux / safe * topspin
+    return spin
 
 
 def landing(position: np.ndarray, velocity: np.ndarray, topspin: np.ndarray | float = 0.0
@@ -187,10 +210,8 @@ def landing(position: np.ndarray, velocity: np.ndarray, topspin: np.ndarray | fl
     horizontal = np.hypot(velocity[..., 0], velocity[..., 1])
     speed = np.sqrt(horizontal**2 + velocity[..., 2] ** 2)
     elevation = np.arctan2(velocity[..., 2], horizontal)
-    shape = np.broadcast_shapes(speed.shape, np.shape(topspin), position.shape[:-1])
-    points = np.stack([np.broadcast_to(a, shape) for a in
-                       (speed, elevation, position[..., 2] - BALL_RADIUS, np.asarray(topspin, dtype=float))], axis=-1)
-    values = _forward_interpolator()(points.reshape(-1, 4)).reshape(*shape, 4)
+    values = _forward_interpolator()(speed, elevation, position[..., 2] - BALL_RADIUS,
+                                     np.asarray(topspin, dtype=float))
     direction = velocity[..., :2] / np.where(horizontal > 0, horizontal, 1.0)[..., None]
     bounce = position[..., :2] + values[..., 0:1] * direction
     landing_velocity = np.concatenate([values[..., 2:3] * direction, values[..., 3:4]], axis=-1)
@@ -208,18 +229,20 @@ def table_bounce(velocity: np.ndarray, spin: np.ndarray, restitution: float = TA
     v = np.array(velocity, dtype=float)
     w = np.array(spin, dtype=float)
     # Velocity of the contact point (the ball's bottom, −r ẑ from its centre): v + ω × (−r ẑ).
-    slip = v[..., :2] + BALL_RADIUS * np.stack([-w[..., 1], w[..., 0]], axis=-1)
-    slip_speed = np.hypot(slip[..., 0], slip[..., 1])
+    slip_x, slip_y = v[..., 0] + BALL_RADIUS * -w[..., 1], v[..., 1] + BALL_RADIUS * w[..., 0]
+    slip_speed = np.hypot(slip_x, slip_y)
     normal = (1.0 + restitution) * np.abs(v[..., 2])
     ratio = 1.0 + 1.0 / MOMENT_OF_INERTIA_FACTOR
     impulse = np.minimum(slip_speed / ratio, friction * normal)
-    unit = slip / np.where(slip_speed > 0, slip_speed, 1.0)[..., None]
-    v[..., :2] -= impulse[..., None] * unit
+    safe = np.where(slip_speed > 0, slip_speed, 1.0)
+    unit_x, unit_y = slip_x / safe, slip_y / safe
+    v[..., 0] -= impulse * unit_x
+    v[..., 1] -= impulse * unit_y
     v[..., 2] = restitution * np.abs(v[..., 2])
     # Δω = (r_b × P)/I with r_b = −r ẑ and P = −impulse · unit: (impulse / (k r)) ẑ × unit.
     turn = impulse / (MOMENT_OF_INERTIA_FACTOR * BALL_RADIUS)
-    w[..., 0] += turn * -unit[..., 1]
-    w[..., 1] += turn * unit[..., 0]
+    w[..., 0] += turn * -unit_y
+    w[..., 1] += turn * unit_x
     return v, w
 
 
@@ -229,23 +252,22 @@ def launch_velocity(hit: np.ndarray, bounce_xy: np.ndarray, speed: np.ndarray,
     return launch(hit, bounce_xy, speed, topspin).velocity
 
 
-def _net_clearance(hit: np.ndarray, target: np.ndarray, distance: np.ndarray, elevation: np.ndarray,
+def _net_clearance(x0: np.ndarray, z0: np.ndarray, x1: np.ndarray, distance: np.ndarray, elevation: np.ndarray,
                    along: np.ndarray, vertical: np.ndarray) -> np.ndarray:
     """Give the ball's clearance over the net from a cubic Hermite path between hit and bounce.
 
     The path's height over the horizontal distance s has the launch slope at the hit and
     the landing slope at the bounce; it crosses the net where x = 0. Shots that do not
-    cross the net (both ends on one side) get +inf.
+    cross the net (both ends on one side) get +inf. ``x0``, ``z0`` (hit) and ``x1``
+    (bounce) broadcast against the other arrays.
     """
-    x0 = np.broadcast_to(hit[..., 0], distance.shape)
-    x1 = np.broadcast_to(target[..., 0], distance.shape)
-    z0 = np.broadcast_to(hit[..., 2], distance.shape)
     with np.errstate(invalid="ignore", divide="ignore"):
-        u = np.where((x0 < 0) != (x1 < 0), -x0 / (x1 - x0), np.nan)
+        u = np.where((np.less(x0, 0) != np.less(x1, 0)), -x0 / np.subtract(x1, x0), np.nan)
         slope0 = np.tan(elevation) * distance
         slope1 = vertical / along * distance
-    h00, h10 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u
-    h01, h11 = -2 * u**3 + 3 * u**2, u**3 - u**2
+    u2, u3 = u**2, u**3
+    h00, h10 = 2 * u3 - 3 * u2 + 1, u3 - 2 * u2 + u
+    h01, h11 = -2 * u3 + 3 * u2, u3 - u2
     height = h00 * z0 + h10 * slope0 + h01 * BALL_RADIUS + h11 * slope1
     return np.where(np.isnan(u), np.inf, height - BALL_RADIUS - NET_HEIGHT)
 
@@ -315,21 +337,63 @@ def _build_launch_table(constants: tuple) -> LaunchTable:
                        tables["along"], tables["vertical"], elevations, forward)
 
 
+class GridLookup:
+    """Multilinear interpolation of vector values on a rectilinear grid; NaN outside it.
+
+    The same arithmetic as scipy's ``RegularGridInterpolator(method="linear",
+    bounds_error=False, fill_value=nan)`` (cell search, normalised distances, corner
+    weights multiplied and summed in the same order, so the values are the same), in a
+    few whole-array operations: the planner calls it thousands of times on small arrays,
+    where scipy's per-call and per-corner overhead dominated.
+    """
+
+    def __init__(self, grid: tuple[np.ndarray, ...], values: np.ndarray):
+        self.grid = tuple(np.asarray(axis, dtype=float) for axis in grid)
+        self.interior = tuple(axis[1:-1] for axis in self.grid)
+        """Inner nodes: searching them gives the cell index clipped to the grid's cells in one call."""
+        shape = tuple(len(axis) for axis in self.grid)
+        self.flat = np.ascontiguousarray(values, dtype=float).reshape(math.prod(shape), -1)
+        self.strides = [math.prod(shape[k + 1:]) for k in range(len(shape))]
+        corners = np.array(list(itertools.product((0, 1), repeat=len(shape))))
+        self.offsets = corners @ np.array(self.strides)
+        """Flat-index offset of every cell corner, in scipy's order (last axis fastest)."""
+        self.expand = [(slice(None),) * k + (None,) for k in range(len(shape))]
+        """Index that opens a new corner axis after the first k (for the outer product of the weights)."""
+
+    def __call__(self, *coordinates: np.ndarray) -> np.ndarray:
+        """Give the interpolated values (*broadcast shape, m) at the points given axis by axis."""
+        shape = np.broadcast(*coordinates).shape
+        base = 0
+        weights = None
+        outside = False
+        for axis, inner, x, stride, expand in zip(self.grid, self.interior, coordinates, self.strides, self.expand):
+            index = np.searchsorted(inner, x, side="right")  # lower node of the cell, 0 … n − 2
+            low = axis[index]
+            pair = np.empty((2, *shape))  # weights of the cell's lower and upper corner on this axis
+            np.divide(np.subtract(x, low), axis[index + 1] - low, out=pair[1, ...])
+            np.subtract(1, pair[1], out=pair[0, ...])
+            weights = pair if weights is None else weights[expand] * pair
+            base = base + index * stride
+            outside = outside | (np.less(x, axis[0]) | np.greater(x, axis[-1]))  # NaN comes out NaN by itself
+        corners = np.take(self.flat, base + self.offsets.reshape(-1, *(1,) * len(shape)), axis=0)
+        corners *= weights.reshape(len(self.offsets), *shape, 1)
+        value = np.add.reduce(corners, axis=0, initial=0.0)
+        return np.where(np.asarray(outside)[..., None], np.nan, value)
+
+
 @lru_cache(maxsize=1)
-def _interpolator() -> RegularGridInterpolator:
+def _interpolator() -> GridLookup:
     """Give one linear interpolator of the four launch-table quantities (NaN outside the table)."""
     table = launch_table()
     values = np.stack([table.elevation, table.flight_time, table.landing_along, table.landing_vertical], axis=-1)
-    return RegularGridInterpolator((table.speeds, table.distances, table.drops, table.topspins), values,
-                                   bounds_error=False, fill_value=np.nan)
+    return GridLookup((table.speeds, table.distances, table.drops, table.topspins), values)
 
 
 @lru_cache(maxsize=1)
-def _forward_interpolator() -> RegularGridInterpolator:
+def _forward_interpolator() -> GridLookup:
     """Give a linear interpolator of the forward flights (distance, time, landing velocity)."""
     table = launch_table()
-    return RegularGridInterpolator((table.speeds, table.elevations, table.drops, table.topspins), table.forward,
-                                   bounds_error=False, fill_value=np.nan)
+    return GridLookup((table.speeds, table.elevations, table.drops, table.topspins), table.forward)
 
 
 def _descending_crossings(speeds: np.ndarray, elevations: np.ndarray, topspins: np.ndarray,

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import ndtr
 
-from ..ballistics import launch
+from ..ballistics import launch_between
 from ..features import FEATURE_NAMES, shot_features
 from ..table import HALF_LENGTH, HALF_WIDTH
 from .footwork import OFF_BALANCE, Reception, receive
@@ -173,9 +173,8 @@ def shots_to(situation: Situation, target_x: np.ndarray, target_y: np.ndarray, s
              player: PlayerProfile) -> Shots:
     """Give the launches of shots from the situation's hit point to the targets."""
     topspin = np.minimum(player.topspin_per_speed * speed, MAX_TOPSPIN)
-    hit = np.stack(np.broadcast_arrays(situation.hit_x[..., None], situation.hit_y[..., None],
-                                       situation.hit_z[..., None]), axis=-1)
-    flight = launch(hit, np.stack([target_x, target_y], axis=-1), speed, topspin)
+    flight = launch_between(situation.hit_x[..., None], situation.hit_y[..., None], situation.hit_z[..., None],
+                            target_x, target_y, speed, topspin)
     feasible = flight.feasible & (flight.net_clearance > 0.0)
     return Shots(target_x, target_y, speed, topspin, flight.velocity, flight.spin, flight.flight_time,
                  flight.landing_velocity, flight.net_clearance, feasible)
@@ -193,7 +192,10 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
                "vz": shots.velocity[..., 2], "bounce_x": tx, "bounce_y": ty, "receiver_x": receiver_line,
                "receiver_y": receiver_y, "receiver_vy": receiver_vy,
                "receiver_elbow_y": receiver_y + receiver.forehand * 0.2}
-    planned = shot_features(columns, np.zeros(tx.shape, dtype=np.int8), receiver.forehand)
+    weights = hitter.weights
+    weighed = [name for name in FEATURE_NAMES if weights.get(name, 0.0) != 0.0]
+    placed = [name for name in weighed if name not in ("won", "lost")]  # won and lost: from the odds below
+    planned = shot_features(columns, np.zeros(tx.shape, dtype=np.int8), receiver.forehand, only=placed)
 
     # Own error: the target error (and the flight model's own small error) spills over a
     # line or into the net.
@@ -216,26 +218,22 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
                      receiver_vy[..., None], np.abs(ball.y - elbow), ball.speed, ball.forward,
                      reaction_time=receiver.reaction_time, acceleration=receiver.max_lateral_acceleration,
                      top_speed=receiver.max_lateral_speed, reach=receiver.reach)
-    reception = Reception(*(getattr(points, f).mean(axis=-1) for f in Reception.__dataclass_fields__))
-    ball = BallAtLine(*(getattr(ball, f).mean(axis=-1) for f in BallAtLine.__dataclass_fields__))
+    reception = Reception(*(_mean_last(getattr(points, f)) for f in Reception.__dataclass_fields__))
+    ball = BallAtLine(*(_mean_last(getattr(ball, f)) for f in BallAtLine.__dataclass_fields__))
     reached = p_in * reception.reach_probability
     fails = np.clip((RETURN_FAILURE + 0.6 * (1.0 - reception.comfort) ** 2) * receiver.execution_noise / 0.05,
                     0.0, 0.9)
     p_win = p_in - reached
     p_continue = reached * (1.0 - fails)
 
-    weights = hitter.weights
-    weighed = [name for name in FEATURE_NAMES if weights.get(name, 0.0) != 0.0]
     # Expected features of the weighed features only (the others do not change a decision).
-    expected = {name: planned[name] * (1.0 if name in ACTION_FEATURES else p_in) for name in weighed
-                if name not in ("won", "lost")}
+    expected = {name: planned[name] * (1.0 if name in ACTION_FEATURES else p_in) for name in placed}
     forced = reached * fails  # the receiver gets there but its return fails: a winner too
     expected["won"] = p_win + forced
     expected["lost"] = 1.0 - p_in
-    kept = sum((weights[name] * np.nan_to_num(planned[name]) for name in weighed if name not in ("won", "lost")),
-               np.zeros(tx.shape))
+    kept = sum((weights[name] * _nan_to_zero(planned[name]) for name in placed), np.zeros(tx.shape))
     action = sum((weights[name] * planned[name] for name in weighed if name in ACTION_FEATURES), np.zeros(tx.shape))
-    gain = sum((weights[name] * np.nan_to_num(expected[name]) for name in weighed), np.zeros(tx.shape))
+    gain = sum((weights[name] * _nan_to_zero(expected[name]) for name in weighed), np.zeros(tx.shape))
     w_won, w_lost = weights.get("won", 0.0), weights.get("lost", 0.0)
     ending = (1.0 - p_in) * (action + w_lost) + (p_win + forced) * (kept + w_won)
     if not look_ahead:
@@ -273,19 +271,34 @@ def window_values(situation: Situation, shots: Shots, hitter: PlayerProfile, rec
 def _value(outlook: Outlook, earlier: np.ndarray, level: int, hitter: PlayerProfile, receiver: PlayerProfile,
            rng: np.random.Generator, n_lookahead: tuple[int, ...]) -> np.ndarray:
     """Window value of the shots of one planning level (recursive over the hitter's own shots)."""
-    horizon = hitter.horizon
-    if level == horizon:
+    if level == hitter.horizon:
         return (earlier + outlook.gain) / level
-    count = n_lookahead[min(level - 1, len(n_lookahead) - 1)]
-    nxt = outlook.next
-    tx, ty, speed = lookahead_targets(hitter, (*outlook.gain.shape, count), nxt.comfort)
-    shots = shots_to(nxt, tx, ty, speed, hitter)
-    later = assess(nxt, shots, hitter, receiver, look_ahead=level + 1 < horizon, sigma_points=LATERAL_SIGMA_POINTS)
     carried = earlier + outlook.kept
+    expected = carried / (level + 1)  # the window's value when the player gets no next shot
+    # Shots after which the rally surely ends (c = 0) weigh their look-ahead by 0: it is not computed.
+    live = outlook.p_continue > 0
+    if live.any():
+        nxt = Situation(*(getattr(outlook.next, f)[live] for f in Situation.__dataclass_fields__))
+        expected[live] = _next_shot_value(nxt, carried[live], level, hitter, receiver, rng, n_lookahead)
+    return (earlier * (1.0 - outlook.p_continue) + outlook.ending) / level + outlook.p_continue * expected
+
+
+def _next_shot_value(nxt: Situation, carried: np.ndarray, level: int, hitter: PlayerProfile,
+                     receiver: PlayerProfile, rng: np.random.Generator, n_lookahead: tuple[int, ...]) -> np.ndarray:
+    """Give the value the player can expect of its window from its next own shot on, one per situation ``nxt``.
+
+    ``carried`` is the sum of the window's rewards before that shot; the next shot is
+    chosen from the look-ahead repertoire by softmax, and a situation with nothing
+    playable ends the window there.
+    """
+    count = n_lookahead[min(level - 1, len(n_lookahead) - 1)]
+    tx, ty, speed = lookahead_targets(hitter, (*carried.shape, count), nxt.comfort)
+    shots = shots_to(nxt, tx, ty, speed, hitter)
+    later = assess(nxt, shots, hitter, receiver, look_ahead=level + 1 < hitter.horizon,
+                   sigma_points=LATERAL_SIGMA_POINTS)
     later_values = _value(later, carried[..., None], level + 1, hitter, receiver, rng, n_lookahead)
     expected = _softmax_expectation(np.where(shots.feasible, later_values, -np.inf), hitter.rationality)
-    expected = np.where(np.isfinite(expected), expected, carried / (level + 1))  # nothing playable: it stops
-    return (earlier * (1.0 - outlook.p_continue) + outlook.ending) / level + outlook.p_continue * expected
+    return np.where(np.isfinite(expected), expected, carried / (level + 1))  # nothing playable: it stops
 
 
 def _softmax_expectation(values: np.ndarray, rationality: float) -> np.ndarray:
@@ -333,10 +346,10 @@ def _next_situation(hitter: PlayerProfile, receiver: PlayerProfile, reception, b
     return may come to either side of the middle.
     """
     speed = receiver.min_speed + (speed_cap(receiver, reception.comfort) - receiver.min_speed) / 2.0
-    start = np.stack(np.broadcast_arrays(-ball.x, -ball.y, ball.z), axis=-1)  # the receiver's frame
-    target = np.stack(np.broadcast_arrays(np.full_like(speed, RETURN_TARGET_X), np.zeros_like(speed)), axis=-1)
-    back = launch(start, target, speed, np.minimum(receiver.topspin_per_speed * speed, MAX_TOPSPIN))
-    heading = np.arctan2(-start[..., 1], RETURN_TARGET_X - start[..., 0])
+    start_x, start_y = -ball.x, -ball.y  # the receiver's frame
+    back = launch_between(start_x, start_y, ball.z, RETURN_TARGET_X, 0.0, speed,
+                          np.minimum(receiver.topspin_per_speed * speed, MAX_TOPSPIN))
+    heading = np.arctan2(-start_y, RETURN_TARGET_X - start_x)
     meet = hitting_point(RETURN_TARGET_X, 0.0, heading, back.landing_velocity, back.spin, hitter.depth)
     time = np.where(np.isfinite(back.flight_time), back.flight_time, 0.6) + meet.after
     hitter_home = hitter.home_y  # in the receiver's frame the hitter's right-hand side is +y
@@ -355,5 +368,15 @@ def _next_situation(hitter: PlayerProfile, receiver: PlayerProfile, reception, b
     receiver_vy = np.clip((receiver_home - reception.body_y) / RECOVERY_TIME, -receiver.max_lateral_speed,
                           receiver.max_lateral_speed) * (share < 1.0)
     # Back to the hitter's frame (turn the receiver's frame by 180°).
-    situation = Situation(-meet.x, -meet.y, meet.z, hitter_meets.comfort.mean(axis=-1), receiver_y, receiver_vy)
-    return situation, hitter_meets.reach_probability.mean(axis=-1)
+    situation = Situation(-meet.x, -meet.y, meet.z, _mean_last(hitter_meets.comfort), receiver_y, receiver_vy)
+    return situation, _mean_last(hitter_meets.reach_probability)
+
+
+def _mean_last(values: np.ndarray) -> np.ndarray:
+    """Give ``values.mean(axis=-1)`` (the same sum and division) without ``ndarray.mean``'s overhead on small arrays."""
+    return np.add.reduce(values, axis=-1) / values.shape[-1]
+
+
+def _nan_to_zero(values: np.ndarray) -> np.ndarray:
+    """Give ``values`` with NaN as 0: ``np.nan_to_num`` for the planner's arrays, which hold no infinities, cheaper."""
+    return np.where(np.isnan(values), 0.0, values)
