@@ -123,3 +123,45 @@ def test_placement_of_an_alternative_is_weighted_by_its_chance_to_land():
     np.testing.assert_allclose(cells_and_lost, 1.0, atol=1e-12)
     lost = windows[..., -1]
     assert 0.0 < lost.mean() < 1.0
+
+
+# --- the elevation proposal chosen from the data, and serves ------------------------------
+
+def test_auto_elevation_follows_whether_the_flight_model_explains_the_bounces():
+    from pingpong_irl.irl.alternatives import LANDING_TOLERANCE, choose_elevation
+    from pingpong_irl.testing.toy import boltzmann_toy
+
+    for flight, expected in (("uniform", "uniform"), ("ballistic", "ballistic")):
+        strokes = validate_strokes(boltzmann_toy(200, flight=flight, random_state=3).strokes)
+        chosen, how = choose_elevation("auto", strokes, np.arange(len(strokes)))
+        assert chosen == expected and how["chosen"] == expected and how["landings_compared"] > 100
+        assert (how["median_landing_error_m"] <= LANDING_TOLERANCE) == (flight == "ballistic")
+    assert choose_elevation("uniform", strokes, np.arange(len(strokes)))[0] == "uniform"
+
+
+def test_serves_are_left_out_of_the_candidate_sets_unless_asked_for():
+    import warnings
+
+    from pingpong_irl import FitWarning, RelativeEntropyIRL
+    from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
+
+    strokes = boltzmann_toy(200, random_state=4).strokes
+    n_serves = int(((strokes["hitter"] == "expert") & (strokes["stroke_index"] == 0)).sum())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FitWarning)
+        left_out = RelativeEntropyIRL(horizon=1, features=TOY_FEATURES, n_alternatives=8, random_state=0).fit(
+            strokes, "expert")
+        kept = RelativeEntropyIRL(horizon=1, features=TOY_FEATURES, n_alternatives=8, include_serves=True,
+                                  random_state=0).fit(strokes, "expert")
+    assert n_serves > 0
+    assert left_out.diagnostics_["serves_left_out"] == n_serves and kept.diagnostics_["serves_left_out"] == 0
+    assert left_out.diagnostics_["n_windows"] == 200 - n_serves and kept.diagnostics_["n_windows"] == 200
+    assert left_out.diagnostics_["alternatives"]["elevation_choice"]["requested"] == "auto"
+
+
+def test_an_unknown_elevation_is_refused():
+    from pingpong_irl import RelativeEntropyIRL
+    from pingpong_irl.testing.toy import boltzmann_toy
+
+    with pytest.raises(FitError, match="elevation"):
+        RelativeEntropyIRL(horizon=1, elevation="steep").fit(boltzmann_toy(50, random_state=1).strokes, "expert")

@@ -86,7 +86,8 @@ def test_raw_weights_are_per_std_weights_over_the_std_and_cells_are_centred(toy)
     np.testing.assert_allclose(est.raw_weights_, est.weights_ / std)
     assert est.raw_weights_[list(CELL_FEATURES)].sum() == pytest.approx(0.0, abs=1e-12)
     strokes = toy.strokes
-    used = strokes["hitter"].isin(["expert", "novice"]).to_numpy()
+    # Sampled alternatives fit every stroke but the serves (stroke_index 0): the scale is theirs.
+    used = (strokes["hitter"].isin(["expert", "novice"]) & (strokes["stroke_index"] > 0)).to_numpy()
     windows = window_means(compute_features(strokes).values[list(TOY_FEATURES)].to_numpy(),
                            window_members(strokes, 2))[used]
     np.testing.assert_allclose(est.feature_scale_["mean"], windows.mean(axis=0))
@@ -240,7 +241,8 @@ def test_held_out_log_likelihood_beats_a_reward_that_knows_nothing(toy):
     ll = est.log_likelihood(held_out)
     assert ll > -np.log(9) + 0.1  # a flat reward gives every one of the 9 candidates 1/9
     per_stroke = est.log_likelihood(held_out, per_stroke=True)
-    assert len(per_stroke) == 300 and per_stroke.mean() == pytest.approx(ll)
+    shots = ((held_out["hitter"] == "expert") & (held_out["stroke_index"] > 0)).sum()  # serves are not scored
+    assert len(per_stroke) == shots == 225 and per_stroke.mean() == pytest.approx(ll)
     assert est.log_likelihood(held_out) == ll  # the same alternatives for the same seed
     assert est.log_likelihood(held_out, random_state=1) != ll
     assert est.log_likelihood(held_out, "novice") < ll

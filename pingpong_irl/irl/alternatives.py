@@ -1,7 +1,7 @@
 """Sampled alternatives for relative-entropy IRL: the action proposal and what follows a shot.
 
-At every expert stroke, K alternative shots are drawn from a stated proposal over the
-action space, in the hitter's frame (DESIGN §5):
+At every expert stroke but a serve, K alternative shots are drawn from a stated proposal
+over the action space, in the hitter's frame (DESIGN §5):
 
 * bounce point uniform on the receiver's half, [0, L] × [−W, W];
 * speed uniform over ``speed_range`` [m/s];
@@ -13,6 +13,29 @@ action space, in the hitter's frame (DESIGN §5):
   Magnus lift (:func:`pingpong_irl.ballistics.launch`); draws that cannot reach the
   target or would hit the net are drawn again, so the proposal is uniform over the
   (bounce, speed) pairs of flat shots that clear the net.
+
+* ``elevation="auto"`` (the estimator's default): ballistic when the flight model
+  explains where the recorded launches came down, uniform otherwise
+  (:func:`choose_elevation`).
+
+Why "auto": a proposal has to describe the options the player had. Where the recorded
+velocities and bounces obey the flight model (simulated or tracked balls), a launch that
+does not reach its drawn bounce is not a shot anyone could play, and the uniform
+proposal's independent speed, elevation and bounce let the fit explain the player's
+outcomes through speed and elevation: on a simulated greedy attacker (seeds 22–25) the
+uniform proposal recovered cosine 0.84–0.87, the ballistic one 0.93–0.98 (serves left
+out in both). Where they do not (a toy whose candidates draw speed, elevation and bounce
+independently; annotations with rough velocities), the ballistic proposal misdescribes
+the options (0.48 against 0.94 on such a toy). The check is the median distance between
+the recorded bounces of landed non-serve strokes and the flight model's landing of their
+recorded launches (:data:`LANDING_TOLERANCE`); measured 4 mm on the simulator, 6 mm on the
+physically consistent toy, 1.6 m on the uniform toy.
+
+Serves are left out of the candidate sets and of the regressions (``include_serves`` of
+the estimator): a serve bounces on the server's own half first, so it is none of the
+proposal's direct shots, and competing with them it looked to the fit like a preference
+for low balls. On the simulated attacker, a quarter of whose strokes are serves, leaving
+them out raised the ballistic proposal's cosine from 0.65–0.74 to 0.93–0.98.
 
 Ranges default to the 1st–99th percentiles of the fitted strokes' speeds and
 elevations (:data:`PROPOSAL_PERCENTILES`). The alternatives keep the observed stroke's
@@ -63,7 +86,58 @@ BALLISTIC_REDRAWS = 30
 """Rounds of redrawing infeasible ballistic shots before the rest are left out of their candidate set."""
 ACTION_COLUMNS = ("speed", "angle_lateral", "angle_elevation")
 """The action a shot's outcome and continuation are regressed on: its launch, in the hitter's frame."""
+LANDING_TOLERANCE = 0.1
+"""Median distance [m] between recorded bounces and the flight model's landings below which "auto" is ballistic."""
 _TOPSPIN_LIMITS = (-200.0, 300.0)  # the launch table's range [rad/s]
+
+
+def serves(strokes: pd.DataFrame) -> np.ndarray:
+    """Give which strokes are serves (``stroke_index`` 0, the stroke table's convention)."""
+    return strokes["stroke_index"].to_numpy() == 0
+
+
+def landing_error(strokes: pd.DataFrame, rows: np.ndarray) -> tuple[float, int]:
+    """Give the median distance [m] from recorded bounces to the flight model's landings, and how many were compared.
+
+    Over the landed non-serve strokes on ``rows`` with a launch velocity and a bounce:
+    each recorded launch (velocity, hit height, topspin from the recorded spin, 0 where
+    none is recorded) is flown by :func:`pingpong_irl.ballistics.landing`. A stroke whose
+    flight the model cannot land counts as infinitely far; NaN when nothing is comparable.
+    """
+    from ..ballistics import landing
+
+    table = strokes.iloc[np.asarray(rows)]
+    column = lambda c: (table[c].to_numpy(dtype=float, na_value=np.nan) if c in table.columns  # noqa: E731
+                        else np.zeros(len(table)))
+    velocity = np.stack([column("vx"), column("vy"), column("vz")], axis=-1)
+    hit = np.stack([column("hit_x"), column("hit_y"), column("hit_z")], axis=-1)
+    bounce = np.stack([column("bounce_x"), column("bounce_y")], axis=-1)
+    codes = table["outcome"].cat.codes.to_numpy()
+    usable = ((codes < OUTCOME_CODES["net"]) & (table["stroke_index"].to_numpy() > 0)
+              & np.isfinite(velocity).all(axis=1) & np.isfinite(hit).all(axis=1) & np.isfinite(bounce).all(axis=1))
+    if not usable.any():
+        return float("nan"), 0
+    v, flat = velocity[usable], np.hypot(velocity[usable, 0], velocity[usable, 1])
+    spin_x, spin_y = np.nan_to_num(column("spin_x")[usable]), np.nan_to_num(column("spin_y")[usable])
+    topspin = np.divide(-v[:, 1] * spin_x + v[:, 0] * spin_y, flat, out=np.zeros_like(flat), where=flat > 0)
+    landed, _, _ = landing(hit[usable], v, np.clip(topspin, *_TOPSPIN_LIMITS))
+    distance = np.hypot(*(landed - bounce[usable]).T)
+    return float(np.median(np.where(np.isfinite(distance), distance, np.inf))), int(usable.sum())
+
+
+def choose_elevation(elevation: str, strokes: pd.DataFrame, rows: np.ndarray) -> tuple[str, dict]:
+    """Resolve ``elevation`` ("auto", "uniform", "ballistic"); give it and how it was chosen, as plain data.
+
+    "auto" is "ballistic" when the recorded launches on ``rows`` land within
+    :data:`LANDING_TOLERANCE` of their recorded bounces (median, :func:`landing_error`),
+    else "uniform" (see the module docstring).
+    """
+    if elevation != "auto":
+        return elevation, {"requested": elevation}
+    error, count = landing_error(strokes, rows)
+    chosen = "ballistic" if np.isfinite(error) and error <= LANDING_TOLERANCE else "uniform"
+    return chosen, {"requested": "auto", "chosen": chosen, "median_landing_error_m": error,
+                    "landing_tolerance_m": LANDING_TOLERANCE, "landings_compared": count}
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ shot is one of its own candidates, the root mean square of the candidate sets' r
 matches the experts' feature expectation to within ε; with ε = 0 exactly.
 
 * ``alternatives="sampled"`` (default): Q is a uniform policy at the experts' own
-  states. Each expert stroke is one candidate set: the observed window and K
+  states. Each expert stroke but a serve is one candidate set: the observed window and K
   alternatives drawn from the stated proposal (:mod:`pingpong_irl.irl.alternatives`),
   normalised per state, so g is the mean conditional log-likelihood of the observed
   shots (a conditional logit) plus log(K+1), minus the ε penalty. The proposal is
@@ -41,7 +41,7 @@ from threadpoolctl import threadpool_limits
 from ..errors import FitError, FitWarning
 from ..features import compute_features
 from ..strokes import validate_strokes
-from .alternatives import AlternativeSampler, proposal_for
+from .alternatives import AlternativeSampler, choose_elevation, proposal_for, serves
 from .base import IRLEstimator, select_columns, warn_if_indistinguishable
 from .bootstrap import resample_groups
 from .data import StrokeData, as_window_matrix, player_list
@@ -60,16 +60,23 @@ class RelativeEntropyIRL(IRLEstimator):
     :mod:`pingpong_irl.irl.alternatives`; ``elevation``, ``speed_range``,
     ``elevation_range``, ``topspin`` set the proposal, ``k_neighbors`` the k-NN
     regression, default √m within [10, 100] over the m strokes it learns from) or
-    'players'. ``epsilon`` (std units; scalar or one per feature) overrides Hoeffding's
-    bound at confidence 1 − ``delta``.
+    'players'. ``elevation`` "auto" (default) is "ballistic" when the flight model
+    explains the recorded launches' bounces, else "uniform"
+    (:func:`~pingpong_irl.irl.alternatives.choose_elevation`; the choice is in
+    ``diagnostics_["alternatives"]["elevation_choice"]``). With 'sampled', serves
+    (``stroke_index`` 0) are left out of the candidate sets and the regressions unless
+    ``include_serves``: a serve bounces on the server's half first and is none of the
+    proposal's shots. ``epsilon`` (std units; scalar or one per feature) overrides
+    Hoeffding's bound at confidence 1 − ``delta``.
     """
 
     method = "re"
     _needs_baseline = False  # checked per variant: 'players' needs one
 
     def __init__(self, horizon=3, features=None, alternatives="sampled", n_alternatives=32, epsilon=None,
-                 delta=0.05, k_neighbors=None, elevation="uniform", speed_range=None, elevation_range=None,
-                 topspin=None, max_iter=1000, standardise=True, bootstrap=0, n_jobs=None, random_state=None):
+                 delta=0.05, k_neighbors=None, elevation="auto", speed_range=None, elevation_range=None,
+                 topspin=None, include_serves=False, max_iter=1000, standardise=True, bootstrap=0, n_jobs=None,
+                 random_state=None):
         self.horizon = horizon
         self.features = features
         self.alternatives = alternatives
@@ -81,6 +88,7 @@ class RelativeEntropyIRL(IRLEstimator):
         self.speed_range = speed_range
         self.elevation_range = elevation_range
         self.topspin = topspin
+        self.include_serves = include_serves
         self.max_iter = max_iter
         self.standardise = standardise
         self.bootstrap = bootstrap
@@ -151,7 +159,7 @@ class RelativeEntropyIRL(IRLEstimator):
         observed = window_means(values, window_members(table, self.horizon_))
         who = self.experts_ if players is None else player_list(players, "players")
         rows = np.flatnonzero(np.isin(table["hitter"].to_numpy(dtype=object), who)
-                              & np.isfinite(observed).all(axis=1))
+                              & np.isfinite(observed).all(axis=1) & (bool(self.include_serves) | ~serves(table)))
         if len(rows) == 0:
             raise FitError(f"players: no usable stroke of {', '.join(who)} in the table; expected at least one.")
         rng = np.random.default_rng(self.random_state if random_state is None else random_state)
@@ -178,15 +186,17 @@ class RelativeEntropyIRL(IRLEstimator):
             raise FitError(f"n_alternatives: expected a whole number ≥ 1, got {k!r}.")
         if self.epsilon is None and not 0.0 < float(self.delta) < 1.0:
             raise FitError(f"delta: expected a confidence level in (0, 1), got {self.delta!r}.")
+        if self.elevation not in ("auto", "uniform", "ballistic"):
+            raise FitError(f"elevation: expected 'auto', 'uniform' or 'ballistic', got {self.elevation!r}.")
         if self.epsilon is not None and np.any(np.asarray(self.epsilon, dtype=float) < 0):
             raise FitError(f"epsilon: expected non-negative tolerances, got {self.epsilon!r}.")
 
     def _problem_from_strokes(self, data: StrokeData, rng):
-        rows = np.concatenate([data.expert_rows, data.baseline_rows])
-        scale, keep = self._scale_and_select(data.windows[rows], data.names)
-        windows = select_columns(data.windows, keep)
         info = {"n_windows": len(data.expert_rows)}
         if self.alternatives == "players":
+            rows = np.concatenate([data.expert_rows, data.baseline_rows])
+            scale, keep = self._scale_and_select(data.windows[rows], data.names)
+            windows = select_columns(data.windows, keep)
             if len(data.baseline_rows) == 0:
                 raise FitError("baseline: no usable baseline strokes; alternatives='players' needs strokes of "
                                "players other than the experts.")
@@ -197,18 +207,30 @@ class RelativeEntropyIRL(IRLEstimator):
             warn_if_indistinguishable(problem.expert, problem.baseline)
             self.sampler_ = None
             return problem, scale, {**info, "n_baseline": len(data.baseline_rows)}
-        proposal = proposal_for(data.strokes, rows, self.elevation, self.speed_range, self.elevation_range,
+        serve = np.zeros(len(data.strokes), dtype=bool) if self.include_serves else serves(data.strokes)
+        expert_rows = data.expert_rows[~serve[data.expert_rows]]
+        baseline_rows = data.baseline_rows[~serve[data.baseline_rows]]
+        if len(expert_rows) < 2:
+            raise FitError(f"experts: {len(expert_rows)} usable expert strokes besides serves; sampled alternatives "
+                           f"need at least two (include_serves=True fits serves too).")
+        rows = np.concatenate([expert_rows, baseline_rows])
+        scale, keep = self._scale_and_select(data.windows[rows], data.names)
+        windows = select_columns(data.windows, keep)
+        elevation, choice = choose_elevation(self.elevation, data.strokes, rows)
+        proposal = proposal_for(data.strokes, rows, elevation, self.speed_range, self.elevation_range,
                                 self.topspin)
         sampler = AlternativeSampler(proposal, scale.names, data.members.shape[1], self.n_alternatives,
                                      self.k_neighbors).fit(data.strokes, select_columns(data.values, keep),
-                                                           data.members, rows, continuation_rows=data.expert_rows)
-        alternatives, valid = sampler.windows(data.strokes, data.expert_rows, rng)
+                                                           data.members, rows, continuation_rows=expert_rows)
+        alternatives, valid = sampler.windows(data.strokes, expert_rows, rng)
         valid &= np.isfinite(alternatives).all(axis=-1)
-        problem = _SampledProblem.of(scale.transform(windows[data.expert_rows]), scale.transform(alternatives),
-                                     valid, data.rally[data.expert_rows])
+        problem = _SampledProblem.of(scale.transform(windows[expert_rows]), scale.transform(alternatives),
+                                     valid, data.rally[expert_rows])
         self.sampler_ = sampler
-        return problem, scale, {**info, "n_baseline": int(valid.sum()), "alternatives": sampler.describe(),
-                                "baseline_strokes_in_regression": len(data.baseline_rows)}
+        return problem, scale, {"n_windows": len(expert_rows), "n_baseline": int(valid.sum()),
+                                "alternatives": {**sampler.describe(), "elevation_choice": choice},
+                                "serves_left_out": int(len(data.expert_rows) - len(expert_rows)),
+                                "baseline_strokes_in_regression": len(baseline_rows)}
 
     def _solve(self, problem, rng):
         observed = problem.observed_mean()
