@@ -107,8 +107,11 @@ def landing_error(strokes: pd.DataFrame, rows: np.ndarray) -> tuple[float, int]:
     from ..ballistics import landing
 
     table = strokes.iloc[np.asarray(rows)]
-    column = lambda c: (table[c].to_numpy(dtype=float, na_value=np.nan) if c in table.columns  # noqa: E731
-                        else np.zeros(len(table)))
+
+    def column(name: str) -> np.ndarray:
+        return (table[name].to_numpy(dtype=float, na_value=np.nan) if name in table.columns
+                else np.zeros(len(table)))
+
     velocity = np.stack([column("vx"), column("vy"), column("vz")], axis=-1)
     hit = np.stack([column("hit_x"), column("hit_y"), column("hit_z")], axis=-1)
     bounce = np.stack([column("bounce_x"), column("bounce_y")], axis=-1)
