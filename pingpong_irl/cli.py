@@ -266,9 +266,8 @@ def _add_infer(commands) -> None:
                      help="comma-separated baseline player ids (default: every other player)")
     sub.add_argument("--alternatives", choices=("sampled", "players"), default="sampled",
                      help="re only: shots sampled at the experts' states (default) or baseline players' windows")
-    sub.add_argument("--elevation", choices=("auto", "uniform", "ballistic"), default="auto",
-                     help="re sampled only: elevation of sampled shots, uniform or from the flight model; auto "
-                          "(default): the flight model where it explains the recorded bounces")
+    sub.add_argument("--elevation", choices=("uniform", "ballistic"), default="uniform",
+                     help="re sampled only: elevation of sampled shots, uniform (default) or from the flight model")
     sub.add_argument("--features", metavar="NAMES", help="comma-separated features to fit (default: all available)")
     sub.add_argument("--per-player", action="store_true", help="also fit each expert alone (JSON 'players')")
     sub.add_argument("--bootstrap", type=_non_negative_int, default=0, metavar="N",

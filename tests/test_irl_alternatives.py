@@ -127,16 +127,16 @@ def test_placement_of_an_alternative_is_weighted_by_its_chance_to_land():
 
 # --- the elevation proposal chosen from the data, and serves ------------------------------
 
-def test_auto_elevation_follows_whether_the_flight_model_explains_the_bounces():
-    from pingpong_irl.irl.alternatives import LANDING_TOLERANCE, choose_elevation
+def test_the_flight_model_check_tells_consistent_launches_from_independent_ones():
+    from pingpong_irl.irl.alternatives import landing_error
     from pingpong_irl.testing.toy import boltzmann_toy
 
-    for flight, expected in (("uniform", "uniform"), ("ballistic", "ballistic")):
+    errors = {}
+    for flight in ("uniform", "ballistic"):
         strokes = validate_strokes(boltzmann_toy(200, flight=flight, random_state=3).strokes)
-        chosen, how = choose_elevation("auto", strokes, np.arange(len(strokes)))
-        assert chosen == expected and how["chosen"] == expected and how["landings_compared"] > 100
-        assert (how["median_landing_error_m"] <= LANDING_TOLERANCE) == (flight == "ballistic")
-    assert choose_elevation("uniform", strokes, np.arange(len(strokes)))[0] == "uniform"
+        errors[flight], compared = landing_error(strokes, np.arange(len(strokes)))
+        assert compared > 100
+    assert errors["ballistic"] < 0.05 < 0.5 < errors["uniform"]  # measured 6 mm and 1.6 m
 
 
 def test_serves_are_left_out_of_the_candidate_sets_unless_asked_for():
@@ -156,7 +156,7 @@ def test_serves_are_left_out_of_the_candidate_sets_unless_asked_for():
     assert n_serves > 0
     assert left_out.diagnostics_["serves_left_out"] == n_serves and kept.diagnostics_["serves_left_out"] == 0
     assert left_out.diagnostics_["n_windows"] == 200 - n_serves and kept.diagnostics_["n_windows"] == 200
-    assert left_out.diagnostics_["alternatives"]["elevation_choice"]["requested"] == "auto"
+    assert left_out.diagnostics_["alternatives"]["flight_model_check"]["landings_compared"] > 0
 
 
 def test_an_unknown_elevation_is_refused():

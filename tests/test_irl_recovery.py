@@ -127,17 +127,20 @@ def simulated():
 @pytest.mark.slow
 def test_re_sampled_recovers_a_simulated_players_reward(simulated):
     # Measured (seeds 22, 23, 24, 25; about 1,850 attacker strokes, 1,370–1,470 of them not
-    # serves): RE sampled 0.96, 0.98, 0.93, 0.93 with the defaults (serves left out, elevation
-    # "auto" → ballistic: the flight model lands the recorded launches within 4 mm of their
-    # bounces); before, with serves competing against direct shots and the uniform proposal,
-    # 0.85, 0.89, 0.90, 0.86, and the ballistic proposal with serves 0.74, 0.65, 0.70, 0.68.
+    # serves; serves left out): the ballistic proposal 0.96, 0.98, 0.93, 0.93 (with serves
+    # competing against direct shots 0.74, 0.65, 0.70, 0.68); the default uniform proposal
+    # 0.85, 0.87, 0.84, 0.86. The random feeder's shots cover the action space, so the
+    # outcomes of the ballistic proposal's shots are regressed from shots like them; against
+    # skilled opponents (simulator/paper.toml, styles.toml) the uniform proposal does better.
     # RE against the random feeder's windows 0.68 (seed 22), MMS 0.46, MMS soft 0.40, MMG 0.60.
     truth = simulated.truth["players"]["attacker"]["weights"]
     strokes = simulated.strokes
     assert (strokes["hitter"] == "attacker").sum() <= 2000
-    est = RelativeEntropyIRL(horizon=1, random_state=0).fit(strokes, "attacker")
-    assert est.diagnostics_["alternatives"]["proposal"]["elevation"] == "ballistic"
+    est = RelativeEntropyIRL(horizon=1, elevation="ballistic", random_state=0).fit(strokes, "attacker")
+    assert est.diagnostics_["alternatives"]["flight_model_check"]["median_landing_error_m"] < 0.01
     assert reward_cosine(truth, est.raw_weights_, est.feature_scale_["std"]) >= 0.9
+    default = RelativeEntropyIRL(horizon=1, random_state=0).fit(strokes, "attacker")
+    assert reward_cosine(truth, default.raw_weights_, default.feature_scale_["std"]) >= 0.8
     players = RelativeEntropyIRL(horizon=1, alternatives="players").fit(strokes, "attacker")
     assert reward_cosine(truth, players.raw_weights_, players.feature_scale_["std"]) < reward_cosine(
         truth, est.raw_weights_, est.feature_scale_["std"])

@@ -14,28 +14,26 @@ over the action space, in the hitter's frame (DESIGN §5):
   target or would hit the net are drawn again, so the proposal is uniform over the
   (bounce, speed) pairs of flat shots that clear the net.
 
-* ``elevation="auto"`` (the estimator's default): ballistic when the flight model
-  explains where the recorded launches came down, uniform otherwise
-  (:func:`choose_elevation`).
-
-Why "auto": a proposal has to describe the options the player had. Where the recorded
-velocities and bounces obey the flight model (simulated or tracked balls), a launch that
-does not reach its drawn bounce is not a shot anyone could play, and the uniform
-proposal's independent speed, elevation and bounce let the fit explain the player's
-outcomes through speed and elevation: on a simulated greedy attacker (seeds 22–25) the
-uniform proposal recovered cosine 0.84–0.87, the ballistic one 0.93–0.98 (serves left
-out in both). Where they do not (a toy whose candidates draw speed, elevation and bounce
-independently; annotations with rough velocities), the ballistic proposal misdescribes
-the options (0.48 against 0.94 on such a toy). The check is the median distance between
-the recorded bounces of landed non-serve strokes and the flight model's landing of their
-recorded launches (:data:`LANDING_TOLERANCE`); measured 4 mm on the simulator, 6 mm on the
-physically consistent toy, 1.6 m on the uniform toy.
+Which proposal describes the player's options better depends on the data. The ballistic
+one draws only shots that could be played, but an alternative's outcome is then
+regressed at launches the recorded players may never have tried; the uniform one keeps
+the launches within the recorded ranges. Measured (cosine to the true reward, serves
+left out): a simulated greedy attacker against a random feeder, whose random shots
+cover the action space, uniform 0.84–0.87, ballistic 0.93–0.98 (seeds 22–25); the
+far-sighted experts of ``simulator/paper.toml`` against a skilled opponent, uniform
+0.21–0.43, ballistic −0.13–0.16 at H = 1; the nine players of ``simulator/styles.toml``
+(130–270 strokes each) uniform better for seven of nine. So "uniform" is the default.
+:func:`landing_error` (in the fit's diagnostics) says whether the flight model explains
+the recorded bounces at all (4 mm on the simulator, 1.6 m on a toy whose candidates draw
+speed, elevation and bounce independently): where it does not, "ballistic" misdescribes
+the options (cosine 0.48 against 0.94 on that toy).
 
 Serves are left out of the candidate sets and of the regressions (``include_serves`` of
 the estimator): a serve bounces on the server's own half first, so it is none of the
 proposal's direct shots, and competing with them it looked to the fit like a preference
 for low balls. On the simulated attacker, a quarter of whose strokes are serves, leaving
-them out raised the ballistic proposal's cosine from 0.65–0.74 to 0.93–0.98.
+them out raised the ballistic proposal's cosine from 0.65–0.74 to 0.93–0.98 (the
+uniform proposal's stayed within 0.85–0.90 either way).
 
 Ranges default to the 1st–99th percentiles of the fitted strokes' speeds and
 elevations (:data:`PROPOSAL_PERCENTILES`). The alternatives keep the observed stroke's
@@ -86,8 +84,6 @@ BALLISTIC_REDRAWS = 30
 """Rounds of redrawing infeasible ballistic shots before the rest are left out of their candidate set."""
 ACTION_COLUMNS = ("speed", "angle_lateral", "angle_elevation")
 """The action a shot's outcome and continuation are regressed on: its launch, in the hitter's frame."""
-LANDING_TOLERANCE = 0.1
-"""Median distance [m] between recorded bounces and the flight model's landings below which "auto" is ballistic."""
 _TOPSPIN_LIMITS = (-200.0, 300.0)  # the launch table's range [rad/s]
 
 
@@ -126,21 +122,6 @@ def landing_error(strokes: pd.DataFrame, rows: np.ndarray) -> tuple[float, int]:
     landed, _, _ = landing(hit[usable], v, np.clip(topspin, *_TOPSPIN_LIMITS))
     distance = np.hypot(*(landed - bounce[usable]).T)
     return float(np.median(np.where(np.isfinite(distance), distance, np.inf))), int(usable.sum())
-
-
-def choose_elevation(elevation: str, strokes: pd.DataFrame, rows: np.ndarray) -> tuple[str, dict]:
-    """Resolve ``elevation`` ("auto", "uniform", "ballistic"); give it and how it was chosen, as plain data.
-
-    "auto" is "ballistic" when the recorded launches on ``rows`` land within
-    :data:`LANDING_TOLERANCE` of their recorded bounces (median, :func:`landing_error`),
-    else "uniform" (see the module docstring).
-    """
-    if elevation != "auto":
-        return elevation, {"requested": elevation}
-    error, count = landing_error(strokes, rows)
-    chosen = "ballistic" if np.isfinite(error) and error <= LANDING_TOLERANCE else "uniform"
-    return chosen, {"requested": "auto", "chosen": chosen, "median_landing_error_m": error,
-                    "landing_tolerance_m": LANDING_TOLERANCE, "landings_compared": count}
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,7 @@ from threadpoolctl import threadpool_limits
 from ..errors import FitError, FitWarning
 from ..features import compute_features
 from ..strokes import validate_strokes
-from .alternatives import AlternativeSampler, choose_elevation, proposal_for, serves
+from .alternatives import AlternativeSampler, landing_error, proposal_for, serves
 from .base import IRLEstimator, select_columns, warn_if_indistinguishable
 from .bootstrap import resample_groups
 from .data import StrokeData, as_window_matrix, player_list
@@ -60,10 +60,10 @@ class RelativeEntropyIRL(IRLEstimator):
     :mod:`pingpong_irl.irl.alternatives`; ``elevation``, ``speed_range``,
     ``elevation_range``, ``topspin`` set the proposal, ``k_neighbors`` the k-NN
     regression, default √m within [10, 100] over the m strokes it learns from) or
-    'players'. ``elevation`` "auto" (default) is "ballistic" when the flight model
-    explains the recorded launches' bounces, else "uniform"
-    (:func:`~pingpong_irl.irl.alternatives.choose_elevation`; the choice is in
-    ``diagnostics_["alternatives"]["elevation_choice"]``). With 'sampled', serves
+    'players'. ``elevation`` "uniform" (default) or "ballistic" (see the module
+    :mod:`~pingpong_irl.irl.alternatives` for when each describes the player's options;
+    ``diagnostics_["alternatives"]["flight_model_check"]`` says how well the flight model
+    lands the recorded launches on their bounces). With 'sampled', serves
     (``stroke_index`` 0) are left out of the candidate sets and the regressions unless
     ``include_serves``: a serve bounces on the server's half first and is none of the
     proposal's shots. ``epsilon`` (std units; scalar or one per feature) overrides
@@ -74,7 +74,7 @@ class RelativeEntropyIRL(IRLEstimator):
     _needs_baseline = False  # checked per variant: 'players' needs one
 
     def __init__(self, horizon=3, features=None, alternatives="sampled", n_alternatives=32, epsilon=None,
-                 delta=0.05, k_neighbors=None, elevation="auto", speed_range=None, elevation_range=None,
+                 delta=0.05, k_neighbors=None, elevation="uniform", speed_range=None, elevation_range=None,
                  topspin=None, include_serves=False, max_iter=1000, standardise=True, bootstrap=0, n_jobs=None,
                  random_state=None):
         self.horizon = horizon
@@ -186,8 +186,8 @@ class RelativeEntropyIRL(IRLEstimator):
             raise FitError(f"n_alternatives: expected a whole number ≥ 1, got {k!r}.")
         if self.epsilon is None and not 0.0 < float(self.delta) < 1.0:
             raise FitError(f"delta: expected a confidence level in (0, 1), got {self.delta!r}.")
-        if self.elevation not in ("auto", "uniform", "ballistic"):
-            raise FitError(f"elevation: expected 'auto', 'uniform' or 'ballistic', got {self.elevation!r}.")
+        if self.elevation not in ("uniform", "ballistic"):
+            raise FitError(f"elevation: expected 'uniform' or 'ballistic', got {self.elevation!r}.")
         if self.epsilon is not None and np.any(np.asarray(self.epsilon, dtype=float) < 0):
             raise FitError(f"epsilon: expected non-negative tolerances, got {self.epsilon!r}.")
 
@@ -216,8 +216,9 @@ class RelativeEntropyIRL(IRLEstimator):
         rows = np.concatenate([expert_rows, baseline_rows])
         scale, keep = self._scale_and_select(data.windows[rows], data.names)
         windows = select_columns(data.windows, keep)
-        elevation, choice = choose_elevation(self.elevation, data.strokes, rows)
-        proposal = proposal_for(data.strokes, rows, elevation, self.speed_range, self.elevation_range,
+        error, compared = landing_error(data.strokes, rows)
+        check = {"median_landing_error_m": error, "landings_compared": compared}
+        proposal = proposal_for(data.strokes, rows, self.elevation, self.speed_range, self.elevation_range,
                                 self.topspin)
         sampler = AlternativeSampler(proposal, scale.names, data.members.shape[1], self.n_alternatives,
                                      self.k_neighbors).fit(data.strokes, select_columns(data.values, keep),
@@ -228,7 +229,7 @@ class RelativeEntropyIRL(IRLEstimator):
                                      valid, data.rally[expert_rows])
         self.sampler_ = sampler
         return problem, scale, {"n_windows": len(expert_rows), "n_baseline": int(valid.sum()),
-                                "alternatives": {**sampler.describe(), "elevation_choice": choice},
+                                "alternatives": {**sampler.describe(), "flight_model_check": check},
                                 "serves_left_out": int(len(data.expert_rows) - len(expert_rows)),
                                 "baseline_strokes_in_regression": len(baseline_rows)}
 
