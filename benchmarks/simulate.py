@@ -10,7 +10,7 @@ Prints JSON:
   ceiling any pymunk engine could reach;
 * ``parallel``: wall-clock speed-up of ``n_jobs=2`` over one process on the same scenario.
 
-    python benchmarks/simulate.py [--rallies 60] [--parallel-rallies 120]
+    python benchmarks/simulate.py [--rallies 60] [--parallel-rallies 600]
 """
 
 from __future__ import annotations
@@ -81,7 +81,7 @@ def parallel_speedup(rallies: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rallies", type=int, default=60)
-    parser.add_argument("--parallel-rallies", type=int, default=120)
+    parser.add_argument("--parallel-rallies", type=int, default=600)
     args = parser.parse_args()
     launch_table()  # built once per process (about 3 s); not part of any rate
     rates, strokes = {}, None
