@@ -277,3 +277,14 @@ def test_the_rally_bootstrap_of_a_mean_resamples_whole_rallies():
     assert mean == pytest.approx(values.mean())
     assert (low, high) == pytest.approx(tuple(np.percentile(means, [2.5, 97.5])))
     assert group_mean_interval(np.ones(60), groups, 50, rng)[1:] == (1.0, 1.0)
+
+
+def test_strokes_left_out_for_missing_features_are_reported_with_the_feature_to_blame(toy):
+    strokes = toy.strokes.copy()
+    expert = np.flatnonzero((strokes["hitter"] == "expert").to_numpy())
+    strokes.loc[strokes.index[expert[: len(expert) // 2]], "vz"] = np.nan  # speed and elevation unknown there
+    with pytest.warns(FitWarning, match=r"left out for missing feature values, most often 'ball_speed'"):
+        MaxMarginStateIRL(horizon=1).fit(strokes, "expert", ["novice"])
+    strokes.loc[strokes.index[expert[:-1]], "vz"] = np.nan
+    with pytest.raises(FitError, match=r"1 usable stroke.*most often 'ball_speed'.*--features"):
+        MaxMarginStateIRL(horizon=1).fit(strokes, "expert", ["novice"])

@@ -209,7 +209,8 @@ def proposal_for(strokes: pd.DataFrame, rows: np.ndarray, elevation: str = "unif
     angle = np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1]))
     ok = np.isfinite(speed) & (speed > 0)
     if not ok.any():
-        raise FitError("strokes: no stroke with a launch velocity; expected vx, vy, vz to set the proposal.")
+        raise FitError("strokes: no stroke with a launch velocity; expected vx, vy, vz to set the proposal "
+                       "(alternatives='players' needs no launches).")
     if speed_range is None:
         speed_range = tuple(float(x) for x in np.percentile(speed[ok], PROPOSAL_PERCENTILES))
     if elevation_range is None:

@@ -14,6 +14,9 @@ from ..features import check_feature_names, compute_features
 from ..strokes import validate_strokes
 from .windows import window_means, window_members
 
+MISSING_WARNING = 0.2
+"""Share of the experts' strokes left out for missing feature values above which a fit warns."""
+
 
 @dataclass
 class StrokeData:
@@ -58,21 +61,35 @@ def prepare_strokes(strokes: pd.DataFrame, experts, baseline, horizon: int, feat
     expert_rows = np.flatnonzero(is_expert & finite)
     baseline_rows = np.flatnonzero(is_baseline & finite)
     dropped = int(((is_expert | is_baseline) & ~finite).sum())
+    missing = _missing_note(means, is_expert, names)
     if len(expert_rows) < 2:
         raise FitError(f"experts: {len(expert_rows)} usable stroke(s) of {', '.join(experts)} "
                        f"({int(is_expert.sum())} in the table, {int((is_expert & ~finite).sum())} with missing "
-                       f"features); expected at least 2.")
+                       f"features{missing}); expected at least 2.")
+    if (is_expert & ~finite).sum() > MISSING_WARNING * is_expert.sum():
+        warnings.warn(f"experts: {int((is_expert & ~finite).sum())} of {int(is_expert.sum())} strokes left out for "
+                      f"missing feature values{missing}.", FitWarning, stacklevel=3)
     if needs_baseline and len(baseline_rows) == 0:
         raise FitError(f"baseline: no usable baseline strokes (players: {', '.join(baseline) or 'none'}); "
                        f"expected strokes of players other than the experts.")
     if windows and horizon > 1 and not ((members[expert_rows, 1:] >= 0).any()):
-        raise FitError(f"horizon {horizon}: none of the experts' {len(expert_rows)} strokes has a later stroke "
-                       f"of the same player in its rally; too few strokes for this horizon.")
+        raise FitError(f"horizon {horizon}: none of the experts' {len(expert_rows)} usable strokes has a later "
+                       f"usable stroke of the same player in its rally ({int((is_expert & ~finite).sum())} left out "
+                       f"for missing features{missing}); too few strokes for this horizon.")
     rally = pd.factorize(table["match_id"].astype(str) + "\x1f" + table["rally_id"].astype(str))[0]
     info = {"unavailable": dict(computed.unavailable), "dropped_windows": dropped,
             "n_strokes": len(table), "feature_notes": list(computed.notes)}
     return StrokeData(table, names, values, members, means, rally, expert_rows, baseline_rows, experts, baseline,
                       info)
+
+
+def _missing_note(means: np.ndarray, rows: np.ndarray, names) -> str:
+    """Give ", most often <feature> (n)" for the feature most often missing in the windows on ``rows``, or ""."""
+    counts = (~np.isfinite(means[rows])).sum(axis=0)
+    if counts.max(initial=0) == 0:
+        return ""
+    worst = int(np.argmax(counts))
+    return f", most often '{names[worst]}' ({int(counts[worst])}; --features chooses the features)"
 
 
 def resolve_players(strokes: pd.DataFrame, experts, baseline, needs_baseline: bool = True
