@@ -268,6 +268,9 @@ def _add_infer(commands) -> None:
                      help="re only: shots sampled at the experts' states (default) or baseline players' windows")
     sub.add_argument("--elevation", choices=("uniform", "ballistic"), default="uniform",
                      help="re sampled only: elevation of sampled shots, uniform (default) or from the flight model")
+    sub.add_argument("--include-serves", action="store_true",
+                     help="re sampled only: fit serves too (default: left out, a serve is none of the sampled "
+                          "direct shots)")
     sub.add_argument("--features", metavar="NAMES", help="comma-separated features to fit (default: all available)")
     sub.add_argument("--per-player", action="store_true", help="also fit each expert alone (JSON 'players')")
     sub.add_argument("--bootstrap", type=_non_negative_int, default=0, metavar="N",
@@ -292,7 +295,7 @@ def _run_infer(args: argparse.Namespace) -> int:
     if args.features:
         params["features"] = [f.strip() for f in args.features.split(",") if f.strip()]
     if args.method == "re":
-        params.update(alternatives=args.alternatives, elevation=args.elevation)
+        params.update(alternatives=args.alternatives, elevation=args.elevation, include_serves=args.include_serves)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the fit's warnings are in its diagnostics, printed below
         payload = infer(strokes, args.method, args.experts, args.baseline, per_player=args.per_player,

@@ -37,6 +37,10 @@ def test_infer_writes_the_documented_json(tmp_path, strokes_file, capsys):
     assert "players" not in result
     printed = capsys.readouterr().out
     assert "RE horizon 2" in printed and "largest weights" in printed
+    assert result["diagnostics"]["serves_left_out"] > 0
+    assert main(["infer", str(strokes_file), "--method", "re", "--horizon", "1", "--experts", "expert",
+                 "--include-serves", "--quiet", "--force", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["diagnostics"]["serves_left_out"] == 0
 
 
 def test_per_player_fits_and_bootstrap_intervals(tmp_path, strokes_file):
