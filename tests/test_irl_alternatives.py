@@ -165,3 +165,40 @@ def test_an_unknown_elevation_is_refused():
 
     with pytest.raises(FitError, match="elevation"):
         RelativeEntropyIRL(horizon=1, elevation="steep").fit(boltzmann_toy(50, random_state=1).strokes, "expert")
+
+
+# --- how an alternative's outcome is estimated -----------------------------------------------
+
+def test_boosted_outcomes_are_probabilities_and_keep_cells_and_lost_summing_to_one():
+    strokes = synthetic_strokes(3000, random_state=4)
+    names = (*CELL_FEATURES, "won", "lost")
+    values = compute_features(strokes).values[list(names)].to_numpy()
+    sampler = AlternativeSampler(proposal_for(strokes, np.arange(len(strokes))), names, 1, 8,
+                                 outcome_model="boosting").fit(strokes, values, window_members(strokes, 1),
+                                                               np.arange(len(strokes)))
+    windows, _ = sampler.windows(strokes, np.arange(200), np.random.default_rng(0))
+    won, lost = windows[..., -2], windows[..., -1]
+    assert (won >= 0).all() and (lost >= 0).all() and (won + lost <= 1 + 1e-12).all()
+    np.testing.assert_allclose(windows[..., :9].sum(axis=-1) + lost, 1.0, atol=1e-12)
+    described = sampler.describe()
+    assert described["outcome_model"] == "boosting" and described["outcome_rounds"] >= 1
+
+
+def test_too_few_strokes_for_the_outcome_trees_fall_back_to_the_k_nn_regression_and_say_so():
+    strokes = _serve_rallies(20)  # 60 strokes
+    names = ("ball_speed", "won")
+    values = compute_features(strokes).values[list(names)].to_numpy()
+    sampler = AlternativeSampler(ActionProposal((6.0, 12.0), (0.0, 0.3)), names, 1, 5, k_neighbors=5,
+                                 outcome_model="boosting").fit(strokes, values, window_members(strokes, 1),
+                                                               np.arange(len(strokes)))
+    assert sampler.describe()["outcome_model"].startswith("knn (too few")
+
+
+def test_an_unknown_outcome_model_is_refused_at_fit():
+    from pingpong_irl import RelativeEntropyIRL
+    from pingpong_irl.testing.toy import boltzmann_toy
+
+    est = RelativeEntropyIRL(horizon=1, outcome_model="forest")
+    assert est.outcome_model == "forest"
+    with pytest.raises(FitError, match="outcome_model"):
+        est.fit(boltzmann_toy(50, random_state=1).strokes, "expert")

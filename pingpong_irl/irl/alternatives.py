@@ -41,12 +41,14 @@ hit position and receiver, and their features come from
 :func:`pingpong_irl.features.shot_features` as balls that land (outcome ``in``).
 
 What an alternative leads to is not observed: whether it fails or wins and, for H > 1,
-the later strokes of its window are estimated by k-NN regression
-(:class:`~sklearn.neighbors.KNeighborsRegressor`, k = √m within [10, 100] over m
-strokes) of the observed strokes' own outcomes and continuations on standardised
-(state, action) over every recorded stroke of the fit. The action is the launch (speed,
-lateral angle, elevation) in the hitter's frame: the bounce is an outcome of the launch,
-and a shot that failed has none. An
+the later strokes of its window are estimated from the observed strokes' own outcomes
+and continuations on standardised (state, action) over the recorded strokes of the fit.
+The action is the launch (speed, lateral angle, elevation) in the hitter's frame: the
+bounce is an outcome of the launch, and a shot that failed has none. The later strokes
+are a k-NN regression (:class:`~sklearn.neighbors.KNeighborsRegressor`, k = √m within
+[10, 100] over m strokes). Whether it fails or wins is by default a k-NN regression too,
+or (``outcome_model="boosting"``) a classifier of gradient-boosted trees: see
+:mod:`pingpong_irl.irl.outcomes` for what each recovers and why the default is k-NN. An
 alternative's ``won`` and ``lost`` are the estimated probabilities, its placement
 features (cells, edges, opponent, elbow) those of a ball landing at the drawn bounce
 weighted by the estimated probability that it does not fail (a failed ball has no
@@ -76,6 +78,7 @@ from sklearn.neighbors import KNeighborsRegressor
 from ..errors import FitError
 from ..features import FEATURES, OUTCOME_CODES, receiver_forehand, shot_features
 from ..table import HALF_LENGTH, HALF_WIDTH, hitter_side_sign
+from .outcomes import check_outcome_model, fit_outcomes
 from .states import StateScale, stroke_states
 
 PROPOSAL_PERCENTILES = (1.0, 99.0)
@@ -228,12 +231,14 @@ class AlternativeSampler:
     """
 
     def __init__(self, proposal: ActionProposal, names, horizon: int, n_alternatives: int,
-                 k_neighbors: int | None = None):
+                 k_neighbors: int | None = None, outcome_model: str = "knn"):
+        check_outcome_model(outcome_model)
         self.proposal = proposal
         self.names = tuple(names)
         self.horizon = int(horizon)
         self.n_alternatives = int(n_alternatives)
         self.k_neighbors = k_neighbors
+        self.outcome_model = outcome_model
 
     def fit(self, strokes: pd.DataFrame, values: np.ndarray, members: np.ndarray, rows: np.ndarray,
             continuation_rows: np.ndarray | None = None):
@@ -259,8 +264,8 @@ class AlternativeSampler:
         targets = np.column_stack([outcomes == OUTCOME_CODES["winner"], outcomes >= OUTCOME_CODES["net"]])
         k = default_neighbours(len(rows)) if self.k_neighbors is None else int(self.k_neighbors)
         self.k_used = min(k, len(rows))
-        self._outcomes = KNeighborsRegressor(n_neighbors=self.k_used, algorithm="brute").fit(
-            inputs, targets.astype(float))
+        self._outcomes, self.outcome_model_used = fit_outcomes(inputs, targets[:, 0], targets[:, 1],
+                                                               self.outcome_model, self.k_used)
         if self._later:
             own = rows if continuation_rows is None else np.asarray(continuation_rows)
             k = default_neighbours(len(own)) if self.k_neighbors is None else int(self.k_neighbors)
@@ -305,7 +310,11 @@ class AlternativeSampler:
 
     def describe(self) -> dict:
         """Give the proposal and the regression's settings as plain data."""
-        return {"proposal": self.proposal.to_dict(), "n_alternatives": self.n_alternatives,
+        outcome = ({"outcome_model": "boosting", "outcome_rounds": self._outcomes.rounds}
+                   if self.outcome_model_used == "boosting" else
+                   {"outcome_model": "knn" + ("" if self.outcome_model == "knn" else
+                                              " (too few strokes or outcomes for the trees)")})
+        return {"proposal": self.proposal.to_dict(), "n_alternatives": self.n_alternatives, **outcome,
                 "k_neighbors": self.k_used, "action_columns": list(ACTION_COLUMNS),
                 "regressed": ["won", "lost"] + (["later window strokes"] if self._later else []),
                 "outcomes_over": "experts' and baseline players' strokes",

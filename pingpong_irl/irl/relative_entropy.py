@@ -45,6 +45,7 @@ from .alternatives import AlternativeSampler, landing_error, proposal_for, serve
 from .base import IRLEstimator, select_columns, warn_if_indistinguishable
 from .bootstrap import resample_groups
 from .data import StrokeData, as_window_matrix, player_list
+from .outcomes import check_outcome_model
 from .windows import window_means, window_members
 
 ESS_WARNING = 20.0
@@ -59,8 +60,14 @@ class RelativeEntropyIRL(IRLEstimator):
     ``alternatives`` 'sampled' (K = ``n_alternatives`` proposals per expert stroke, see
     :mod:`pingpong_irl.irl.alternatives`; ``elevation``, ``speed_range``,
     ``elevation_range``, ``topspin`` set the proposal, ``k_neighbors`` the k-NN
-    regression, default √m within [10, 100] over the m strokes it learns from) or
-    'players'. ``elevation`` "uniform" (default) or "ballistic" (see the module
+    regressions, default √m within [10, 100] over the m strokes they learn from) or
+    'players'. ``outcome_model`` says how an alternative's ``won`` and ``lost`` are
+    estimated: "knn" (default), the k-NN regression the continuation uses too, or
+    "boosting", a gradient-boosted classifier of the outcome, which learns which inputs
+    decide it where the k-NN distance weighs all of them alike: it recovers the
+    far-sighted experts of ``simulator/paper.toml`` far better but makes the held-out
+    likelihood prefer H = 1 for them (:mod:`~pingpong_irl.irl.outcomes`). ``elevation``
+    "uniform" (default) or "ballistic" (see the module
     :mod:`~pingpong_irl.irl.alternatives` for when each describes the player's options;
     ``diagnostics_["alternatives"]["flight_model_check"]`` says how well the flight model
     lands the recorded launches on their bounces). With 'sampled', serves
@@ -75,8 +82,8 @@ class RelativeEntropyIRL(IRLEstimator):
 
     def __init__(self, horizon=3, features=None, alternatives="sampled", n_alternatives=32, epsilon=None,
                  delta=0.05, k_neighbors=None, elevation="uniform", speed_range=None, elevation_range=None,
-                 topspin=None, include_serves=False, max_iter=1000, standardise=True, bootstrap=0, n_jobs=None,
-                 random_state=None):
+                 topspin=None, include_serves=False, outcome_model="knn", max_iter=1000, standardise=True,
+                 bootstrap=0, n_jobs=None, random_state=None):
         self.horizon = horizon
         self.features = features
         self.alternatives = alternatives
@@ -89,6 +96,7 @@ class RelativeEntropyIRL(IRLEstimator):
         self.elevation_range = elevation_range
         self.topspin = topspin
         self.include_serves = include_serves
+        self.outcome_model = outcome_model
         self.max_iter = max_iter
         self.standardise = standardise
         self.bootstrap = bootstrap
@@ -188,6 +196,7 @@ class RelativeEntropyIRL(IRLEstimator):
             raise FitError(f"delta: expected a confidence level in (0, 1), got {self.delta!r}.")
         if self.elevation not in ("uniform", "ballistic"):
             raise FitError(f"elevation: expected 'uniform' or 'ballistic', got {self.elevation!r}.")
+        check_outcome_model(self.outcome_model)
         if self.epsilon is not None and np.any(np.asarray(self.epsilon, dtype=float) < 0):
             raise FitError(f"epsilon: expected non-negative tolerances, got {self.epsilon!r}.")
 
@@ -221,8 +230,9 @@ class RelativeEntropyIRL(IRLEstimator):
         proposal = proposal_for(data.strokes, rows, self.elevation, self.speed_range, self.elevation_range,
                                 self.topspin)
         sampler = AlternativeSampler(proposal, scale.names, data.members.shape[1], self.n_alternatives,
-                                     self.k_neighbors).fit(data.strokes, select_columns(data.values, keep),
-                                                           data.members, rows, continuation_rows=expert_rows)
+                                     self.k_neighbors, self.outcome_model)
+        sampler.fit(data.strokes, select_columns(data.values, keep), data.members, rows,
+                    continuation_rows=expert_rows)
         alternatives, valid = sampler.windows(data.strokes, expert_rows, rng)
         valid &= np.isfinite(alternatives).all(axis=-1)
         problem = _SampledProblem.of(scale.transform(windows[expert_rows]), scale.transform(alternatives),
