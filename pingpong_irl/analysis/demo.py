@@ -4,11 +4,12 @@ It simulates ``simulator/paper.toml`` (two skilled players who plan three shots 
 five naive ones, one skilled opponent, a random player), then asks the questions the
 toolkit is for and checks every answer against the simulation's truth:
 
-* what each expert tries to achieve: RE with sampled alternatives per expert, and the
-  expert-versus-naive rewards of MMG, MMS and RE, for horizons 1–3, each compared with
-  the true reward (cosine of standardised, cell-centred weights);
-* how far ahead each player plans: held-out log-likelihood of its shots (RE sampled,
-  fitted on half the rallies, scored on the other half) for H = 1, 2, 3, with the
+* what each expert tries to achieve: RE with sampled alternatives and boosted outcomes
+  per expert at its horizon, and the expert-versus-naive rewards of MMG, MMS and RE (k-NN
+  and boosted outcomes), for horizons 1–3, each compared with the true reward (cosine of
+  standardised, cell-centred weights);
+* how far ahead each player plans: held-out log-likelihood of its shots (RE sampled with
+  the default k-NN outcomes, fitted on half the rallies, scored on the other half) for H = 1, 2, 3, with the
   rally-bootstrap interval of the differences, so that a pick the data cannot support
   is reported as such;
 * expert or novice: the reward difference between experts' and naive players' strokes
@@ -36,7 +37,12 @@ SCENARIO = Path(__file__).resolve().parents[2] / "simulator" / "paper.toml"
 HORIZONS = (1, 2, 3)
 HORIZON_RESAMPLES = 1000
 """Rally-bootstrap resamples of the held-out log-likelihood differences between horizons."""
-METHODS = ("re", "mms", "mmg")
+METHODS = {"re": ("re", {}), "re_boosted": ("re", {"outcome_model": "boosting"}), "mms": ("mms", {}),
+           "mmg": ("mmg", {})}
+"""Rows of the method table: name → (method, parameters)."""
+REWARD_MODEL = {"outcome_model": "boosting"}
+"""How the experts' own rewards are fitted: RE with boosted outcomes, the better reward estimator at a known horizon
+(the horizon study keeps the default k-NN outcomes; see :mod:`pingpong_irl.irl.outcomes`)."""
 
 
 def run_demo(out_dir: str | Path, *, seed: int | None = None, force: bool = False, progress: bool = True,
@@ -74,11 +80,11 @@ def run_demo(out_dir: str | Path, *, seed: int | None = None, force: bool = Fals
 
 
 def _expert_rewards(strokes: pd.DataFrame, experts: list[str], players: dict) -> dict:
-    """Fit RE (sampled alternatives) on each expert alone at its true horizon; compare with its truth."""
+    """Fit RE (sampled alternatives, boosted outcomes) on each expert alone at its true horizon; compare with its truth."""
     found = {}
     for expert in experts:
         horizon = int(players[expert]["horizon"])
-        est = RelativeEntropyIRL(horizon=horizon, random_state=0).fit(strokes, [expert])
+        est = RelativeEntropyIRL(horizon=horizon, random_state=0, **REWARD_MODEL).fit(strokes, [expert])
         std = est.feature_scale_["std"]
         top = est.weights_.abs().sort_values(ascending=False).index[:6]
         found[expert] = {
@@ -94,12 +100,12 @@ def _method_table(strokes: pd.DataFrame, experts: list[str], naive: list[str], p
     """Fit every method and horizon on the experts against the naive players; cosine to the experts' mean truth."""
     truth = pd.DataFrame([players[p]["weights"] for p in experts]).fillna(0.0).mean().to_dict()
     table: dict[str, dict[str, float]] = {}
-    for method in METHODS:
+    for name, (method, params) in METHODS.items():
         row = {}
         for horizon in HORIZONS:
-            est = make_estimator(method, horizon=horizon, random_state=0).fit(strokes, experts, naive)
+            est = make_estimator(method, horizon=horizon, random_state=0, **params).fit(strokes, experts, naive)
             row[f"H{horizon}"] = round(reward_cosine(truth, est.raw_weights_, est.feature_scale_["std"]), 3)
-        table[method] = row
+        table[name] = row
     return table
 
 
@@ -157,17 +163,17 @@ def _format(summary: dict, out: Path) -> str:
     sim = summary["simulation"]
     lines = [f"pingpong-irl demo — {summary['scenario']}: {sim['strokes']} strokes in {sim['rallies']} rallies "
              f"(mean rally {sim['mean_rally_length']:.1f} strokes) -> {out}", ""]
-    lines.append("What each expert tries to achieve (RE, sampled alternatives, at its horizon):")
+    lines.append("What each expert tries to achieve (RE, sampled alternatives, boosted outcomes, at its horizon):")
     for expert, found in summary["expert_rewards"].items():
         weights = ", ".join(f"{k} {v:+.2f}" for k, v in found["top_weights_per_std"].items())
         lines.append(f"  {expert}: cosine to the true reward {found['cosine_to_truth']:.2f}; strongest: {weights}")
     lines += ["", "Recovery of the experts' reward (cosine), experts against the naive players:",
-              "  method   " + "  ".join(f"H={h}" for h in HORIZONS)]
+              "  method      " + "  ".join(f"H={h}" for h in HORIZONS)]
     for method, row in summary["methods"].items():
-        lines.append(f"  {method:<8} " + "  ".join(f"{row[f'H{h}']:+.2f}" for h in HORIZONS))
-    lines += ["", "How far ahead each player plans (held-out log-likelihood per shot, RE sampled;",
+        lines.append(f"  {method:<11} " + "  ".join(f"{row[f'H{h}']:+.2f}" for h in HORIZONS))
+    lines += ["", "How far ahead each player plans (held-out log-likelihood per shot, RE sampled, k-NN outcomes;",
               "a pick is clear when the 95 % rally-bootstrap interval of its lead over every other horizon",
-              "is above zero):"]
+              "is above zero; provisional: with boosted outcomes the one-shot model fits the experts better):"]
     right = clear = 0
     for player, found in summary["horizons"].items():
         ll = found["held_out_log_likelihood"]
