@@ -268,6 +268,9 @@ def _add_infer(commands) -> None:
                      help="re only: shots sampled at the experts' states (default) or baseline players' windows")
     sub.add_argument("--elevation", choices=("uniform", "ballistic"), default="uniform",
                      help="re sampled only: elevation of sampled shots, uniform (default) or from the flight model")
+    sub.add_argument("--outcome-model", choices=("knn", "boosting"), default="knn",
+                     help="re sampled only: how an alternative's won/lost are estimated, k-NN regression (default) "
+                          "or gradient-boosted trees (better rewards at a known horizon)")
     sub.add_argument("--include-serves", action="store_true",
                      help="re sampled only: fit serves too (default: left out, a serve is none of the sampled "
                           "direct shots)")
@@ -295,7 +298,8 @@ def _run_infer(args: argparse.Namespace) -> int:
     if args.features:
         params["features"] = [f.strip() for f in args.features.split(",") if f.strip()]
     if args.method == "re":
-        params.update(alternatives=args.alternatives, elevation=args.elevation, include_serves=args.include_serves)
+        params.update(alternatives=args.alternatives, elevation=args.elevation, include_serves=args.include_serves,
+                      outcome_model=args.outcome_model)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the fit's warnings are in its diagnostics, printed below
         payload = infer(strokes, args.method, args.experts, args.baseline, per_player=args.per_player,
