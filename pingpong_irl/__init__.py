@@ -23,7 +23,7 @@ from .table import half_turn, to_hitter_frame
 _LAZY = {
     **{name: ".irl" for name in ("IRLResult", "MaxMarginGameIRL", "MaxMarginStateIRL", "RelativeEntropyIRL",
                                  "reward_cosine", "stroke_states")},
-    **{name: ".irl.windows" for name in ("window_means", "window_members", "window_table")},
+    **{name: ".windows" for name in ("window_means", "window_members", "window_table")},
     **{name: ".loaders" for name in ("LoadReport", "LoadResult", "fetch_lyon", "fetch_openttgames", "fetch_palsim",
                                      "fetch_sony_ace", "fetch_tt3d", "load", "load_lyon", "load_openttgames",
                                      "load_palsim", "load_sony_ace", "load_tt3d")},

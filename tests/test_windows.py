@@ -1,5 +1,8 @@
 """Horizon windows: the player's own next strokes in the rally and their average."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -66,3 +69,12 @@ def test_window_table_keeps_ids_and_lengths():
 def test_bad_horizons_are_refused(bad):
     with pytest.raises(FitError, match="horizon"):
         window_members(make_strokes(_rally(2)), bad)
+
+
+def test_windows_load_without_the_solvers_or_the_simulator():
+    # A fresh interpreter: the window functions must not pull in scikit-learn, cvxpy, scipy or pymunk.
+    code = ("import sys, pingpong_irl as pp; pp.window_table; "
+            "print(','.join(m for m in ('sklearn', 'cvxpy', 'scipy', 'pymunk', 'joblib', 'pingpong_irl.irl') "
+            "if m in sys.modules))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == ""

@@ -1,18 +1,20 @@
-"""Model-free inverse reinforcement learning: horizon windows, states and the estimators.
+"""Model-free inverse reinforcement learning: states and the estimators.
 
 :class:`MaxMarginGameIRL` (MMG), :class:`MaxMarginStateIRL` (MMS) and
 :class:`RelativeEntropyIRL` (RE) learn a reward linear in the documented features from
 a stroke table; :func:`reward_cosine` measures how close a learned reward is to a known one.
+The horizon windows they average over live in :mod:`pingpong_irl.windows` and are
+re-exported here.
 """
 
-from .alternatives import PROPOSAL_PERCENTILES, ActionProposal
 from ..errors import FitWarning
+from ..windows import check_horizon, rally_offset_rows, window_means, window_members, window_table
+from .alternatives import PROPOSAL_PERCENTILES, ActionProposal
 from .base import FeatureScale, IRLResult, centre_cells, reward_cosine
 from .infer import infer, make_estimator
 from .max_margin import MaxMarginGameIRL, MaxMarginStateIRL
 from .relative_entropy import RelativeEntropyIRL, hoeffding_epsilon
 from .states import STATE_COLUMNS, StrokeStates, stroke_states
-from .windows import check_horizon, rally_neighbours, window_means, window_members, window_table
 
 __all__ = [
     "MaxMarginGameIRL", "MaxMarginStateIRL", "RelativeEntropyIRL", "IRLResult", "FitWarning",
@@ -20,5 +22,5 @@ __all__ = [
     "FeatureScale", "reward_cosine", "centre_cells", "hoeffding_epsilon",
     "ActionProposal", "PROPOSAL_PERCENTILES",
     "STATE_COLUMNS", "StrokeStates", "stroke_states",
-    "check_horizon", "rally_neighbours", "window_means", "window_members", "window_table",
+    "check_horizon", "rally_offset_rows", "window_means", "window_members", "window_table",
 ]

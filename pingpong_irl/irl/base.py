@@ -26,7 +26,7 @@ from ..errors import FitError, FitWarning
 from ..features import CELL_FEATURES, compute_features
 from ..strokes import validate_strokes
 from .data import StrokeData, prepare_strokes
-from .windows import check_horizon, window_means, window_members
+from ..windows import check_horizon, window_means, window_members
 
 CONSTANT_TOLERANCE = 1e-9
 """A feature whose std is at most this (relative to max(1, |mean|)) counts as constant."""

@@ -12,7 +12,7 @@ import pandas as pd
 from ..errors import FitError, FitWarning
 from ..features import check_feature_names, compute_features
 from ..strokes import validate_strokes
-from .windows import window_means, window_members
+from ..windows import window_means, window_members
 
 MISSING_WARNING = 0.2
 """Share of the experts' strokes left out for missing feature values above which a fit warns."""

@@ -46,7 +46,7 @@ from .base import IRLEstimator, select_columns, warn_if_indistinguishable
 from .bootstrap import resample_groups
 from .data import StrokeData, as_window_matrix, player_list
 from .outcomes import check_outcome_model
-from .windows import window_means, window_members
+from ..windows import window_means, window_members
 
 ESS_WARNING = 20.0
 """Effective sample size of the fitted baseline weights ('players') below which a fit is warned about."""

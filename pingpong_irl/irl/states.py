@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from ..table import hitter_side_sign
-from .windows import rally_neighbours
+from ..windows import rally_offset_rows
 
 STATE_COLUMNS: tuple[str, ...] = (
     "hit_x", "hit_y", "hit_z",
@@ -120,7 +120,7 @@ def stroke_states(strokes: pd.DataFrame) -> StrokeStates:
                                      "hit_z": col["hit_z"]}
 
     serve = strokes["stroke_index"].to_numpy() == 0
-    previous = rally_neighbours(strokes, (-1,))[:, 0]
+    previous = rally_offset_rows(strokes, (-1,))[:, 0]
     has_previous = previous >= 0
     rows = np.maximum(previous, 0)
 

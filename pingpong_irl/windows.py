@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..errors import FitError
-from ..strokes import ID_COLUMNS
+from .errors import FitError
+from .strokes import ID_COLUMNS
 
 
 def window_members(strokes: pd.DataFrame, horizon: int) -> np.ndarray:
@@ -28,7 +28,7 @@ def window_members(strokes: pd.DataFrame, horizon: int) -> np.ndarray:
     members[:, 0] = np.arange(n)
     if n == 0 or horizon == 1:
         return members
-    later = rally_neighbours(strokes, tuple(range(2, 2 * horizon, 2)))
+    later = rally_offset_rows(strokes, tuple(range(2, 2 * horizon, 2)))
     hitter = pd.factorize(strokes["hitter"])[0]
     alive = np.ones(n, dtype=bool)
     for i in range(1, horizon):  # a loop over the horizon, not over strokes
@@ -38,7 +38,7 @@ def window_members(strokes: pd.DataFrame, horizon: int) -> np.ndarray:
     return members
 
 
-def rally_neighbours(strokes: pd.DataFrame, offsets: tuple[int, ...]) -> np.ndarray:
+def rally_offset_rows(strokes: pd.DataFrame, offsets: tuple[int, ...]) -> np.ndarray:
     """Give an (n, len(offsets)) array of the rows of strokes t+offset in each stroke's rally, −1 if absent.
 
     Stroke t+offset is the stroke of the same match and rally whose ``stroke_index`` is
