@@ -193,7 +193,7 @@ def credit_forced_errors(frame: pd.DataFrame) -> tuple[pd.DataFrame, int]:
     just before it by the other player are concerned. Rows keep their order.
     """
     frame = frame.copy()
-    key = pd.factorize(frame["match_id"].astype(str) + "\x1f" + frame["rally_id"].astype(str))[0]
+    key = rally_codes(frame)
     index = frame["stroke_index"].to_numpy(dtype=np.int64)
     order = np.lexsort((index, key))
     key_s, index_s = key[order], index[order]
@@ -210,9 +210,12 @@ def credit_forced_errors(frame: pd.DataFrame) -> tuple[pd.DataFrame, int]:
     return frame, int(rows.size)
 
 
-def player_ids(strokes: pd.DataFrame) -> list[str]:
-    """Give every player id that hits or receives in the table, sorted."""
-    return sorted(set(strokes["hitter"].astype(str)) | set(strokes["receiver"].astype(str)))
+def rally_codes(strokes: pd.DataFrame) -> np.ndarray:
+    """Give every stroke's rally as an integer code, 0, 1, … in order of first appearance.
+
+    A rally is a (``match_id``, ``rally_id``) pair: rally ids repeat across matches.
+    """
+    return pd.factorize(strokes["match_id"].astype(str) + "\x1f" + strokes["rally_id"].astype(str))[0]
 
 
 # --- helpers -------------------------------------------------------------------------

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import FitError
-from .strokes import ID_COLUMNS
+from .strokes import ID_COLUMNS, rally_codes
 
 
 def window_members(strokes: pd.DataFrame, horizon: int) -> np.ndarray:
@@ -49,9 +49,7 @@ def rally_offset_rows(strokes: pd.DataFrame, offsets: tuple[int, ...]) -> np.nda
     found_rows = np.full((n, len(offsets)), -1, dtype=np.int64)
     if n == 0 or not offsets:
         return found_rows
-    match = pd.factorize(strokes["match_id"])[0].astype(np.int64)
-    rally = pd.factorize(strokes["rally_id"])[0].astype(np.int64)
-    key = match * (int(rally.max()) + 1) + rally
+    key = rally_codes(strokes).astype(np.int64)
     index = strokes["stroke_index"].to_numpy(dtype=np.int64)
     # One sortable number per stroke, (rally, stroke_index), spaced so no offset reaches another rally.
     span = int(index.max()) + max(abs(k) for k in offsets) + 1

@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 
 from pingpong_irl import read_metadata, read_strokes, validate_strokes, write_strokes
 from pingpong_irl.errors import OutputError, StrokeTableError
-from pingpong_irl.strokes import REQUIRED_COLUMNS
+from pingpong_irl.strokes import REQUIRED_COLUMNS, rally_codes
 from pingpong_irl.testing import synthetic_strokes
 from pingpong_irl.testing.strategies import stroke_tables
 
@@ -135,3 +135,8 @@ def test_a_failed_return_makes_the_ball_before_it_a_winner():
     assert credited["outcome"].tolist() == ["in", "winner", "out", "net", "net", "winner", "in", "winner"]
     assert count == 2
     assert frame["outcome"].tolist()[1] == "in"  # the input is not changed
+
+
+def test_rally_codes_tell_rallies_of_different_matches_apart_in_order_of_appearance():
+    frame = pd.DataFrame({"match_id": ["m2", "m2", "m1", "m2", "m1"], "rally_id": ["r1", "r1", "r1", "r0", "r1"]})
+    assert rally_codes(frame).tolist() == [0, 0, 1, 2, 1]

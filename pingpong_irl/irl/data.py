@@ -11,7 +11,7 @@ import pandas as pd
 
 from ..errors import FitError, FitWarning
 from ..features import check_feature_names, compute_features
-from ..strokes import validate_strokes
+from ..strokes import rally_codes, validate_strokes
 from ..windows import window_means, window_members
 
 MISSING_WARNING = 0.2
@@ -76,7 +76,7 @@ def prepare_strokes(strokes: pd.DataFrame, experts, baseline, horizon: int, feat
         raise FitError(f"horizon {horizon}: none of the experts' {len(expert_rows)} usable strokes has a later "
                        f"usable stroke of the same player in its rally ({int((is_expert & ~finite).sum())} left out "
                        f"for missing features{missing}); too few strokes for this horizon.")
-    rally = pd.factorize(table["match_id"].astype(str) + "\x1f" + table["rally_id"].astype(str))[0]
+    rally = rally_codes(table)
     info = {"unavailable": dict(computed.unavailable), "dropped_windows": dropped,
             "n_strokes": len(table), "feature_notes": list(computed.notes)}
     return StrokeData(table, names, values, members, means, rally, expert_rows, baseline_rows, experts, baseline,

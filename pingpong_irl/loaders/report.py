@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..errors import LoaderError, StrokeTableError
 from ..features import compute_features
-from ..strokes import credit_forced_errors, validate_strokes
+from ..strokes import credit_forced_errors, rally_codes, validate_strokes
 
 
 @dataclass(frozen=True)
@@ -117,7 +117,7 @@ def finish(frame: pd.DataFrame, *, source: str, files: Sequence[str], rows_read:
     frame["source"] = source
     order = pd.DataFrame({
         "m": pd.factorize(frame["match_id"])[0],
-        "r": pd.factorize(frame["match_id"].astype(str) + "\x1f" + frame["rally_id"].astype(str))[0],
+        "r": rally_codes(frame),
         "i": frame["stroke_index"].to_numpy(),
     })
     frame = frame.iloc[order.sort_values(["m", "r", "i"], kind="stable").index].reset_index(drop=True)

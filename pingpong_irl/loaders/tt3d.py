@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import LoaderError
+from ..strokes import rally_codes
 from ._common import bounce_on_table, expand_paths, first_line, numbers, read_csv
 from .ball_track import TrackSettings, find_events
 from .report import Counter, LoadResult, finish
@@ -197,8 +198,8 @@ def _read_parquet(path: Path, match_id: str | None, gap_s: float, dropped: Count
 def _resample(samples: pd.DataFrame, rate_hz: float, pause_s: float) -> pd.DataFrame:
     """Resample every uninterrupted stretch of every rally onto a uniform clock at ``rate_hz``."""
     t = samples["t"].to_numpy()
-    key = samples["match_id"] + "\x1f" + samples["rally_id"]
-    stretch = np.cumsum(np.r_[True, (key.to_numpy()[1:] != key.to_numpy()[:-1]) | (np.diff(t) > pause_s)])
+    key = rally_codes(samples)
+    stretch = np.cumsum(np.r_[True, (key[1:] != key[:-1]) | (np.diff(t) > pause_s)])
     parts = []
     for _, part in samples.groupby(stretch, sort=False):  # a loop over track stretches, not samples
         times = part["t"].to_numpy()
