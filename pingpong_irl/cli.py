@@ -339,7 +339,7 @@ def _add_demo(commands) -> None:
 
 
 def _run_demo(args: argparse.Namespace) -> int:
-    from .analysis.demo import run_demo
+    from .studies.demo import run_demo
 
     summary = run_demo(args.out, seed=args.seed, force=args.force, progress=not args.quiet and sys.stderr.isatty())
     _say(args, summary)

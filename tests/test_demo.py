@@ -35,7 +35,7 @@ rallies = 40
 
 @pytest.mark.slow
 def test_the_demo_writes_its_outputs_and_a_summary(tmp_path, monkeypatch, capsys):
-    import pingpong_irl.analysis.demo as demo
+    import pingpong_irl.studies.demo as demo
 
     scenario = tmp_path / "small.toml"
     scenario.write_text(SMALL)
@@ -57,7 +57,7 @@ def test_the_demo_writes_its_outputs_and_a_summary(tmp_path, monkeypatch, capsys
 
 
 def test_the_demo_refuses_a_missing_scenario(tmp_path, monkeypatch, capsys):
-    import pingpong_irl.analysis.demo as demo
+    import pingpong_irl.studies.demo as demo
 
     monkeypatch.setattr(demo, "SCENARIO", tmp_path / "absent.toml")
     assert main(["demo", "--out", str(tmp_path / "d")]) == 1

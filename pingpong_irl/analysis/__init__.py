@@ -1,1 +1,0 @@
-"""Studies built on the estimators: horizon comparison, skill classification, reports, the demo."""
