@@ -1,1 +1,1 @@
-"""Studies built on the estimators: the demo now; horizon comparison and skill classification join it."""
+"""The study layer: questions answered with the estimators (the demo; horizon comparison, skill classification)."""
