@@ -100,6 +100,13 @@ def _non_negative_int(text: str) -> int:
     return value
 
 
+def _builtin_scenarios() -> tuple[str, ...]:
+    """Give the built-in scenario names for help texts."""
+    from .sim.scenario import builtin_scenarios
+
+    return builtin_scenarios()
+
+
 def _say(args: argparse.Namespace, text: str) -> None:
     """Print a summary line to stdout unless ``--quiet``."""
     if not args.quiet:
@@ -165,8 +172,10 @@ def _add_simulate(commands) -> None:
         "simulate", help="play a scenario's rallies with the physics simulator",
         description="Simulate every match of a scenario (TOML). Writes the stroke table, the ground-truth "
                     "profiles beside it (OUT with .truth.json) and, with --tracks, the ball at every physics "
-                    "step in the TT3D layout (X across the table, Y along it, Z up).")
-    sub.add_argument("scenario", metavar="SCENARIO", help="scenario file (.toml)")
+                    "step in the TT3D layout (X across the table, Y along it, Z up). SCENARIO is a file or, "
+                    "when no such file exists, the name of a built-in scenario (installed with the package: "
+                    + ", ".join(_builtin_scenarios()) + ").")
+    sub.add_argument("scenario", metavar="SCENARIO", help="scenario file (.toml) or built-in scenario name")
     sub.add_argument("--out", required=True, metavar="STROKES.parquet", help="output stroke table (.parquet or .csv)")
     sub.add_argument("--tracks", metavar="TRACKS.parquet", help="also write ball tracks")
     sub.add_argument("--seed", type=_non_negative_int, default=None, help="override the scenario's seed")
@@ -178,15 +187,15 @@ def _add_simulate(commands) -> None:
 
 def _run_simulate(args: argparse.Namespace) -> int:
     from .fileio import atomic_output, check_output_path, write_json
-    from .sim import load_scenario, simulate, truth_path
+    from .sim import find_scenario, simulate, truth_path
     from .strokes import write_parquet, write_strokes
 
-    inputs = [args.scenario]
+    inputs = [args.scenario] if Path(args.scenario).exists() else []  # else a built-in scenario's name
     outputs = [args.out, truth_path(args.out)] + ([args.tracks] if args.tracks else []) + (
         [args.json] if args.json else [])
     for path in outputs:
         check_output_path(path, force=args.force, inputs=inputs)
-    scenario = load_scenario(args.scenario)
+    scenario = find_scenario(args.scenario)
     result = simulate(scenario, seed=args.seed, n_jobs=args.jobs, tracks=bool(args.tracks),
                       progress=not args.quiet and sys.stderr.isatty())
     write_strokes(result.strokes, args.out, force=args.force, inputs=inputs, metadata={"truth": result.truth})
@@ -334,6 +343,8 @@ def _add_demo(commands) -> None:
         description="The main job on the built-in scenario; writes its outputs to --out.")
     sub.add_argument("--out", default="demo-output", metavar="DIR", help="output directory (default demo-output)")
     sub.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    sub.add_argument("--scenario", default=None, metavar="SCENARIO",
+                     help="scenario file or built-in scenario name (default: the built-in paper-like study, paper)")
     _common(sub)
     sub.set_defaults(run=_run_demo)
 
@@ -341,7 +352,9 @@ def _add_demo(commands) -> None:
 def _run_demo(args: argparse.Namespace) -> int:
     from .studies.demo import run_demo
 
-    summary = run_demo(args.out, seed=args.seed, force=args.force, progress=not args.quiet and sys.stderr.isatty())
+    chosen = {} if args.scenario is None else {"scenario": args.scenario}
+    summary = run_demo(args.out, seed=args.seed, force=args.force, progress=not args.quiet and sys.stderr.isatty(),
+                       **chosen)
     _say(args, summary)
     return EXIT_OK
 

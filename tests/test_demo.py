@@ -34,14 +34,11 @@ rallies = 40
 
 
 @pytest.mark.slow
-def test_the_demo_writes_its_outputs_and_a_summary(tmp_path, monkeypatch, capsys):
-    import pingpong_irl.studies.demo as demo
-
+def test_the_demo_writes_its_outputs_and_a_summary(tmp_path, capsys):
     scenario = tmp_path / "small.toml"
     scenario.write_text(SMALL)
-    monkeypatch.setattr(demo, "SCENARIO", scenario)
     out = tmp_path / "demo"
-    assert main(["demo", "--out", str(out), "--quiet"]) == 0
+    assert main(["demo", "--scenario", str(scenario), "--out", str(out), "--quiet"]) == 0
     assert {p.name for p in out.iterdir()} == {"strokes.parquet", "strokes.truth.json", "summary.json",
                                                "summary.txt"}
     summary = json.loads((out / "summary.json").read_text())
@@ -52,13 +49,14 @@ def test_the_demo_writes_its_outputs_and_a_summary(tmp_path, monkeypatch, capsys
         assert found["clear"] == (not found["not_distinguishable_from"])
         assert all(low <= high for low, high in found["difference_interval_95"].values())
     assert -1.0 <= summary["expert_rewards"]["expert_1"]["cosine_to_truth"] <= 1.0
-    assert main(["demo", "--out", str(out), "--quiet"]) == 1  # outputs exist: --force needed
+    assert summary["scenario"] == "small.toml"
+    assert main(["demo", "--scenario", str(scenario), "--out", str(out), "--quiet"]) == 1  # outputs exist
     assert "--force" in capsys.readouterr().err
 
 
-def test_the_demo_refuses_a_missing_scenario(tmp_path, monkeypatch, capsys):
-    import pingpong_irl.studies.demo as demo
+def test_the_demo_refuses_a_missing_scenario(tmp_path, capsys):
+    assert main(["demo", "--scenario", str(tmp_path / "absent.toml"), "--out", str(tmp_path / "d")]) == 1
+    err = capsys.readouterr().err
+    assert "absent.toml: no such file and no built-in scenario" in err and "paper" in err
+    assert not (tmp_path / "d").exists()
 
-    monkeypatch.setattr(demo, "SCENARIO", tmp_path / "absent.toml")
-    assert main(["demo", "--out", str(tmp_path / "d")]) == 1
-    assert "built-in scenario" in capsys.readouterr().err

@@ -109,6 +109,18 @@ def test_a_bad_scenario_exits_1_and_writes_nothing(tmp_path, capsys):
     assert not out.exists()
 
 
+def test_the_command_names_the_built_in_scenarios_and_refuses_an_unknown_one(tmp_path, capsys, monkeypatch):
+    with pytest.raises(SystemExit):
+        main(["simulate", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    assert "built-in scenario (installed with the package: attacker, paper, sample, styles)" in help_text
+    monkeypatch.chdir(tmp_path)
+    assert main(["simulate", "papr", "--out", "s.parquet"]) == 1
+    err = capsys.readouterr().err
+    assert "papr: no such file and no built-in scenario" in err and "paper" in err
+    assert not (tmp_path / "s.parquet").exists()
+
+
 @pytest.fixture(scope="module")
 def paper_run():
     return simulate(load_scenario(SIMULATOR / "paper.toml"), n_jobs=2)

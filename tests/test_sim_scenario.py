@@ -5,7 +5,8 @@ from pathlib import Path
 import pytest
 
 from pingpong_irl.errors import ScenarioError
-from pingpong_irl.sim import PlayerProfile, load_scenario, parse_scenario
+from pingpong_irl.sim import (PlayerProfile, builtin_scenario, builtin_scenarios, find_scenario, load_scenario,
+                              parse_scenario)
 
 SIMULATOR = Path(__file__).resolve().parents[1] / "simulator"
 
@@ -86,3 +87,33 @@ def test_profiles_give_weights_over_the_documented_features():
     vector = profile.weight_vector(("won", "lost", "edge_side"))
     assert vector.tolist() == [2.0, 0.0, -1.0]
     assert profile.to_dict()["weights"] == {"won": 2.0, "edge_side": -1.0}
+
+
+# --- built-in scenarios (package data) ---------------------------------------------------
+
+PACKAGED = Path(__file__).resolve().parents[1] / "pingpong_irl" / "scenarios"
+
+
+def test_the_packaged_scenarios_are_byte_identical_copies_of_the_simulator_folder():
+    shipped = {p.name: p.read_bytes() for p in SIMULATOR.glob("*.toml")}
+    packaged = {p.name: p.read_bytes() for p in PACKAGED.glob("*.toml")}
+    assert set(packaged) == set(shipped) and len(shipped) >= 4
+    differing = [name for name in shipped if packaged[name] != shipped[name]]
+    assert not differing, f"pingpong_irl/scenarios differs from simulator/ in {differing}: copy simulator/ over"
+
+
+def test_built_in_scenarios_are_found_by_name():
+    assert builtin_scenarios() == tuple(sorted(p.stem for p in SIMULATOR.glob("*.toml")))
+    assert builtin_scenario("paper").to_dict() == load_scenario(SIMULATOR / "paper.toml").to_dict()
+
+
+def test_a_file_wins_over_a_built_in_name_and_an_unknown_name_is_refused(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert find_scenario("sample").name == "sample"  # no file called 'sample' here: the built-in one
+    (tmp_path / "sample").write_text('[[players]]\nid = "a"\n[[players]]\nid = "b"\n'
+                                     '[[matches]]\nplayers = ["a", "b"]\nrallies = 2\n')
+    assert set(find_scenario("sample").players) == {"a", "b"}
+    with pytest.raises(ScenarioError, match="nowhere: no such file and no built-in scenario.*paper"):
+        find_scenario("nowhere")
+    with pytest.raises(ScenarioError, match="built-in scenario 'nowhere': unknown; expected one of"):
+        builtin_scenario("nowhere")

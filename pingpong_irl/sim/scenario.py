@@ -22,11 +22,15 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass, field, replace
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from ..errors import ScenarioError
 from .profiles import PROFILE_FIELDS, PlayerProfile
+
+BUILTIN_PACKAGE, BUILTIN_FOLDER = "pingpong_irl", "scenarios"
+"""Where the built-in scenarios are installed: package data of ``pingpong_irl``, folder ``scenarios``."""
 
 
 @dataclass(frozen=True)
@@ -104,11 +108,33 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ScenarioError(f"{path}: no such file; expected a scenario TOML file.") from None
     except UnicodeDecodeError:
         raise ScenarioError(f"{path}: is not UTF-8 text; expected a scenario TOML file.") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: is not valid TOML ({exc}).") from None
-    return parse_scenario(data, source=str(path), name=path.stem)
+    return _from_toml(text, str(path), path.stem)
+
+
+def builtin_scenarios() -> tuple[str, ...]:
+    """Give the names of the built-in scenarios (package data: the files of ``simulator/``, installed)."""
+    folder = resources.files(BUILTIN_PACKAGE).joinpath(BUILTIN_FOLDER)
+    return tuple(sorted(item.name[:-5] for item in folder.iterdir() if item.name.endswith(".toml")))
+
+
+def builtin_scenario(name: str) -> Scenario:
+    """Read and validate the built-in scenario ``name`` (``paper``, ``styles``, …; see :func:`builtin_scenarios`)."""
+    names = builtin_scenarios()
+    if name not in names:
+        raise ScenarioError(f"built-in scenario {name!r}: unknown; expected one of {', '.join(names)}.")
+    resource = resources.files(BUILTIN_PACKAGE).joinpath(BUILTIN_FOLDER).joinpath(f"{name}.toml")
+    return _from_toml(resource.read_text(encoding="utf-8"), f"built-in scenario {name!r}", name)
+
+
+def find_scenario(spec: str | Path) -> Scenario:
+    """Read the scenario file ``spec`` or, when no such file exists, the built-in scenario of that name."""
+    path = Path(spec)
+    if path.exists():
+        return load_scenario(path)
+    if str(spec) in builtin_scenarios():
+        return builtin_scenario(str(spec))
+    raise ScenarioError(f"{path}: no such file and no built-in scenario of that name; expected a scenario "
+                        f"TOML file or one of {', '.join(builtin_scenarios())}.")
 
 
 def parse_scenario(data: dict[str, Any], source: str = "scenario", name: str = "scenario") -> Scenario:
@@ -117,6 +143,15 @@ def parse_scenario(data: dict[str, Any], source: str = "scenario", name: str = "
         return _parse(data, name)
     except ScenarioError as exc:
         raise ScenarioError(f"{source}: {exc}") from None
+
+
+def _from_toml(text: str, source: str, name: str) -> Scenario:
+    """Parse and validate a scenario's TOML text; ``source`` names it in messages."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: is not valid TOML ({exc}).") from None
+    return parse_scenario(data, source=source, name=name)
 
 
 def _parse(data: dict[str, Any], name: str) -> Scenario:

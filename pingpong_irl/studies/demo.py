@@ -1,7 +1,8 @@
 """The main job (``pingpong-irl demo``): the toolkit end to end on the built-in paper-like study.
 
-It simulates ``simulator/paper.toml`` (two skilled players who plan three shots ahead,
-five naive ones, one skilled opponent, a random player), then asks the questions the
+It simulates the built-in ``paper`` scenario (``simulator/paper.toml``, installed as package
+data: two skilled players who plan three shots ahead, five naive ones, one skilled
+opponent, a random player), then asks the questions the
 toolkit is for and checks every answer against the simulation's truth:
 
 * what each expert tries to achieve: RE with sampled alternatives and boosted outcomes
@@ -25,15 +26,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..errors import ScenarioError
 from ..fileio import atomic_output, check_output_path, write_json
 from ..irl import RelativeEntropyIRL, make_estimator, reward_cosine
 from ..irl.bootstrap import group_mean_interval
-from ..sim import load_scenario, simulate, truth_path
+from ..sim import find_scenario, simulate, truth_path
 from ..strokes import write_strokes
 
-SCENARIO = Path(__file__).resolve().parents[2] / "simulator" / "paper.toml"
-"""The built-in scenario (in the source tree beside the package)."""
+SCENARIO = "paper"
+"""The built-in scenario the demo plays (package data, a copy of ``simulator/paper.toml``)."""
 HORIZONS = (1, 2, 3)
 HORIZON_RESAMPLES = 1000
 """Rally-bootstrap resamples of the held-out log-likelihood differences between horizons."""
@@ -46,19 +46,19 @@ REWARD_MODEL = {"outcome_model": "boosting"}
 
 
 def run_demo(out_dir: str | Path, *, seed: int | None = None, force: bool = False, progress: bool = True,
-             scenario_path: str | Path | None = None) -> str:
-    """Run the demo into ``out_dir`` and give a human-readable summary (also written as summary.txt)."""
+             scenario: str | Path = SCENARIO) -> str:
+    """Run the demo into ``out_dir`` and give a human-readable summary (also written as summary.txt).
+
+    ``scenario`` is a scenario file or a built-in scenario's name (see :func:`pingpong_irl.sim.find_scenario`).
+    """
     out = Path(out_dir)
-    path = Path(scenario_path) if scenario_path else SCENARIO
-    if not path.is_file():
-        raise ScenarioError(f"{path}: the built-in scenario is not there; expected a source checkout "
-                            f"(the demo reads simulator/paper.toml).")
+    played = find_scenario(scenario)
+    label = Path(scenario).name if Path(scenario).is_file() else f"{scenario}.toml"
     outputs = [out / "strokes.parquet", truth_path(out / "strokes.parquet"), out / "summary.json",
                out / "summary.txt"]
     for output in outputs:
         check_output_path(output, force=force)
-    scenario = load_scenario(path)
-    result = simulate(scenario, seed=seed, n_jobs=min(2, os.cpu_count() or 1), progress=progress)
+    result = simulate(played, seed=seed, n_jobs=min(2, os.cpu_count() or 1), progress=progress)
     strokes, truth = result.strokes, result.truth
     out.mkdir(parents=True, exist_ok=True)
     write_strokes(strokes, outputs[0], force=force, metadata={"truth": truth})
@@ -67,7 +67,7 @@ def run_demo(out_dir: str | Path, *, seed: int | None = None, force: bool = Fals
     players = truth["players"]
     experts = sorted(p for p in players if p.startswith("expert"))
     naive = sorted(p for p in players if p.startswith("naive"))
-    summary: dict[str, Any] = {"scenario": str(path.name), "simulation": result.summary()}
+    summary: dict[str, Any] = {"scenario": label, "simulation": result.summary()}
     summary["expert_rewards"] = _expert_rewards(strokes, experts, players)
     summary["methods"] = _method_table(strokes, experts, naive, players)
     summary["horizons"] = _horizon_study(strokes, experts + naive, players, seed)
