@@ -3,13 +3,7 @@
 The public API is re-exported here; see the README for a tour.
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("pingpong-irl")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0"
-
+from ._version import __version__
 from .errors import (FeatureError, FitError, FitWarning, LoaderError, OutputError, PingPongIRLError,
                      ScenarioError, StrokeTableError)
 from .features import (CELL_FEATURES, FEATURE_NAMES, FEATURES, FeatureInfo, StrokeFeatures,

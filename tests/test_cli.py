@@ -86,3 +86,15 @@ def test_bad_data_from_a_subprocess_has_no_traceback(tmp_path):
     assert result.returncode == 1
     assert result.stderr.startswith("pingpong-irl: error: ") and "Traceback" not in result.stderr
     assert "outcome" in result.stderr
+
+
+def test_every_listed_command_module_adds_its_subcommand_in_order():
+    from importlib import import_module
+
+    from pingpong_irl.cli import COMMANDS, build_parser
+
+    actions = [a for a in build_parser()._actions if a.__class__.__name__ == "_SubParsersAction"]
+    assert list(actions[0].choices) == list(COMMANDS)
+    for name in COMMANDS:
+        module = import_module(f"pingpong_irl.cli.{name}")
+        assert callable(module.add) and callable(module.run)

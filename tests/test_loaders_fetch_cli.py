@@ -9,7 +9,7 @@ import pytest
 
 import pingpong_irl as pp
 from pingpong_irl import LoaderError, read_metadata, read_strokes
-from pingpong_irl.cli import LOAD_FORMATS, main
+from pingpong_irl.cli import build_parser, main
 from pingpong_irl.loaders import FORMATS, fetch, load
 from pingpong_irl.loaders._registry import SOURCES
 
@@ -83,8 +83,13 @@ def test_fetching_from_a_local_copy_gives_loadable_checked_files(tmp_path, share
 
 # --- the load subcommand ---------------------------------------------------------------
 
-def test_the_cli_formats_are_the_loaders():
-    assert LOAD_FORMATS == FORMATS
+def test_the_cli_accepts_every_loader_format_and_refuses_others():
+    parser = build_parser()
+    assert [parser.parse_args(["load", name, "x", "--out", "s.parquet"]).format for name in FORMATS] == [
+        "sony-ace", "lyon", "tt3d", "palsim", "openttgames"]
+    with pytest.raises(SystemExit) as exit_info:
+        main(["load", "sony", "x", "--out", "s.parquet"])
+    assert exit_info.value.code == 2
 
 
 def test_load_writes_strokes_and_a_report(tmp_path, capsys):

@@ -15,7 +15,7 @@ import numpy as np
 import pandas as pd
 from joblib import Parallel, delayed
 
-from .. import __version__
+from .._version import __version__
 from ..features import FEATURE_NAMES
 from ..strokes import validate_strokes
 from .physics import PhysicsSettings

@@ -22,15 +22,13 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass, field, replace
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from .. import scenarios
 from ..errors import ScenarioError
+from ..scenarios import names as builtin_scenarios
 from .profiles import PROFILE_FIELDS, PlayerProfile
-
-BUILTIN_PACKAGE, BUILTIN_FOLDER = "pingpong_irl", "scenarios"
-"""Where the built-in scenarios are installed: package data of ``pingpong_irl``, folder ``scenarios``."""
 
 
 @dataclass(frozen=True)
@@ -111,19 +109,12 @@ def load_scenario(path: str | Path) -> Scenario:
     return _from_toml(text, str(path), path.stem)
 
 
-def builtin_scenarios() -> tuple[str, ...]:
-    """Give the names of the built-in scenarios (package data: the files of ``simulator/``, installed)."""
-    folder = resources.files(BUILTIN_PACKAGE).joinpath(BUILTIN_FOLDER)
-    return tuple(sorted(item.name[:-5] for item in folder.iterdir() if item.name.endswith(".toml")))
-
-
 def builtin_scenario(name: str) -> Scenario:
     """Read and validate the built-in scenario ``name`` (``paper``, ``styles``, …; see :func:`builtin_scenarios`)."""
     names = builtin_scenarios()
     if name not in names:
         raise ScenarioError(f"built-in scenario {name!r}: unknown; expected one of {', '.join(names)}.")
-    resource = resources.files(BUILTIN_PACKAGE).joinpath(BUILTIN_FOLDER).joinpath(f"{name}.toml")
-    return _from_toml(resource.read_text(encoding="utf-8"), f"built-in scenario {name!r}", name)
+    return _from_toml(scenarios.read_text(name), f"built-in scenario {name!r}", name)
 
 
 def find_scenario(spec: str | Path) -> Scenario:
