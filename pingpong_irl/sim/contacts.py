@@ -25,8 +25,8 @@ friction acts, this is the rigid-ball Coulomb model exactly (see :mod:`.physics`
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import pymunk
 
@@ -34,11 +34,7 @@ from ..ballistics import MOMENT_OF_INERTIA_FACTOR
 from ..table import (BALL_MASS, BALL_RADIUS, GRAVITY, HALF_LENGTH, HALF_WIDTH, NET_HEIGHT, NET_OVERHANG,
                      TABLE_HEIGHT)
 from .air import advance
-
-if TYPE_CHECKING:
-    from collections.abc import Callable
-
-    from .physics import BallState, PhysicsSettings
+from .state import BallState, PhysicsSettings
 
 BALL, TABLE, NET = 1, 2, 3
 """pymunk collision types of the ball, the table and the net."""
