@@ -4,7 +4,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from pingpong_irl import ballistics as b
-from pingpong_irl.table import BALL_RADIUS, GRAVITY
+from pingpong_irl.table import BALL_RADIUS, GRAVITY, NET_HEIGHT
 
 
 def _reference_flight(p0, v0, spin, t_end):
@@ -63,7 +63,7 @@ def test_net_clearance_matches_the_integrated_path():
     shot = b.launch(hit, target, speed, topspin)
     t, p, v = b.integrate(hit, shot.velocity, shot.spin, 1.0, dt=1e-4)
     at_net = np.argmax(p[..., 0] >= 0, axis=0)
-    true_clearance = p[at_net, np.arange(3), 2] - BALL_RADIUS - b.NET_HEIGHT
+    true_clearance = p[at_net, np.arange(3), 2] - BALL_RADIUS - NET_HEIGHT
     np.testing.assert_allclose(shot.net_clearance, true_clearance, atol=0.01)
     assert shot.net_clearance[0] < 0 < shot.net_clearance[1]  # a 40 m/s ball aimed short hits the net
 
@@ -74,3 +74,45 @@ def test_launch_broadcasts_over_candidates():
     shot = b.launch(hit, targets, 12.0, 80.0)
     assert shot.velocity.shape == (3, 4, 3) and shot.feasible.all()
     assert np.all(shot.velocity[..., 0] > 0)
+
+
+# --- the launch table's disk cache ------------------------------------------------------
+
+def test_the_launch_table_passes_its_own_check_and_damaged_copies_fail_it():
+    from dataclasses import replace
+
+    from pingpong_irl.ballistics.tables import TABLE_VERSION, launch_table, launch_table_problem
+
+    table = launch_table()
+    assert launch_table_problem(table) is None
+    infinite = table.flight_time.copy()
+    infinite[0, 0, 0, 0] = np.inf
+    cases = {
+        "version": replace(table, version=TABLE_VERSION - 1),
+        "grid 'speeds'": replace(table, speeds=table.speeds[:-1]),
+        "'forward' has shape": replace(table, forward=table.forward[..., :3]),
+        "'flight_time' holds infinite values": replace(table, flight_time=infinite),
+        "no target is reachable": replace(table, elevation=np.full_like(table.elevation, np.nan)),
+        "expected a LaunchTable": {"speeds": table.speeds},
+    }
+    for expected, damaged in cases.items():
+        assert expected in launch_table_problem(damaged)
+
+
+def test_a_damaged_cached_launch_table_is_rebuilt_and_replaced(tmp_path, monkeypatch):
+    from dataclasses import replace
+
+    from pingpong_irl.ballistics import tables
+
+    good = tables.launch_table()
+    builds = iter([replace(good, version=-1), good])  # the first build writes a bad entry to the cache
+
+    def build(constants):
+        return next(builds)
+
+    monkeypatch.setenv("PINGPONG_IRL_CACHE", str(tmp_path))
+    monkeypatch.setattr(tables, "_build_launch_table", build)
+    first = tables.load_launch_table()
+    assert first.version == tables.TABLE_VERSION and np.array_equal(first.forward, good.forward, equal_nan=True)
+    again = tables.load_launch_table()  # the replaced entry is read back: no third build is asked for
+    assert again.version == tables.TABLE_VERSION

@@ -11,8 +11,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..ballistics import BALL_RADIUS, landing, launch, table_bounce
-from ..table import HALF_LENGTH, HALF_WIDTH, NET_HEIGHT
+from ..ballistics import landing, launch, table_bounce
+from ..table import BALL_RADIUS, HALF_LENGTH, HALF_WIDTH, NET_HEIGHT
 from .planning import Shots, Situation
 from .profiles import PlayerProfile
 
