@@ -10,11 +10,13 @@ re-exported here.
 from ..errors import FitWarning
 from ..windows import check_horizon, rally_offset_rows, window_means, window_members, window_table
 from .alternatives import PROPOSAL_PERCENTILES, ActionProposal
-from .base import FeatureScale, IRLResult, centre_cells, reward_cosine
 from .infer import infer, make_estimator
 from .max_margin import MaxMarginGameIRL, MaxMarginStateIRL
 from .relative_entropy import RelativeEntropyIRL, hoeffding_epsilon
+from .result import IRLResult
+from .scaling import FeatureScale
 from .states import STATE_COLUMNS, StrokeStates, stroke_states
+from .weights import centre_cells, reward_cosine
 
 __all__ = [
     "MaxMarginGameIRL", "MaxMarginStateIRL", "RelativeEntropyIRL", "IRLResult", "FitWarning",

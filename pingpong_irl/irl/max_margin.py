@@ -32,9 +32,10 @@ import pandas as pd
 from sklearn.neighbors import NearestNeighbors
 
 from ..errors import FitError, FitWarning
-from .base import IRLEstimator, select_columns, warn_if_indistinguishable
+from .base import IRLEstimator, warn_if_indistinguishable
 from .bootstrap import resample_groups
 from .data import StrokeData, as_window_matrix
+from .scaling import select_columns
 from .states import stroke_states
 
 DEFAULT_SOLVERS = ("CLARABEL", "SCS")

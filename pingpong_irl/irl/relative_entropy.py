@@ -42,11 +42,12 @@ from ..errors import FitError, FitWarning
 from ..features import compute_features
 from ..strokes import validate_strokes
 from .alternatives import AlternativeSampler, landing_error, proposal_for, serves
-from .base import IRLEstimator, select_columns, warn_if_indistinguishable
+from .base import IRLEstimator, warn_if_indistinguishable
 from .bootstrap import resample_groups
 from .data import StrokeData, as_window_matrix, player_list
 from .outcomes import check_outcome_model
 from ..windows import window_means, window_members
+from .scaling import select_columns
 
 ESS_WARNING = 20.0
 """Effective sample size of the fitted baseline weights ('players') below which a fit is warned about."""
