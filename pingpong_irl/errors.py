@@ -36,3 +36,9 @@ class OutputError(PingPongIRLError, OSError):
 
 class FitWarning(UserWarning):
     """A fit went through, but its result needs care (the message says why)."""
+
+
+def first_line(exc: BaseException) -> str:
+    """Give the first line of an exception's message, for one-sentence errors about a library's failure."""
+    text = str(exc).strip().splitlines()
+    return text[0].rstrip(".") if text else type(exc).__name__

@@ -25,7 +25,8 @@ from .table import HALF_LENGTH, HALF_WIDTH, cell_indices, hitter_side_sign
 DEFAULT_SMASH_THRESHOLD = 15.0
 """Ball speed [m/s] from which a stroke counts as a smash."""
 DEFAULT_ELBOW_OFFSET = 0.2
-"""Lateral offset [m] of the playing elbow from the body, toward the forehand, when not measured."""
+"""Lateral offset [m] of the playing elbow from the body, toward the forehand: assumed when not measured,
+and where the simulator's players hold it."""
 
 
 @dataclass(frozen=True)

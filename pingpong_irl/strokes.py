@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .errors import StrokeTableError
+from .errors import StrokeTableError, first_line
 from .fileio import atomic_output
 from .table import HALF_LENGTH, HALF_WIDTH
 
@@ -134,7 +134,7 @@ def read_strokes(path: str | os.PathLike) -> pd.DataFrame:
         try:
             frame = pd.read_parquet(path)
         except Exception as exc:  # pyarrow raises several types for a damaged file
-            raise StrokeTableError(f"{path}: cannot be read as Parquet ({_first_line(exc)}).") from exc
+            raise StrokeTableError(f"{path}: cannot be read as Parquet ({first_line(exc)}).") from exc
     elif suffix == ".csv":
         frame = _read_csv(path)
     else:
@@ -229,7 +229,7 @@ def _read_csv(path: Path) -> pd.DataFrame:
     except pd.errors.EmptyDataError as exc:
         raise StrokeTableError(f"{path}: is empty; expected a CSV with a header row.") from exc
     except pd.errors.ParserError as exc:
-        raise StrokeTableError(f"{path}: cannot be parsed as CSV ({_first_line(exc)}).") from exc
+        raise StrokeTableError(f"{path}: cannot be parsed as CSV ({first_line(exc)}).") from exc
 
 
 def _extra_kind(series: pd.Series) -> str:
@@ -348,9 +348,3 @@ def _check_rows(table: pd.DataFrame, where: str) -> None:
             f"{where}: column 'stroke_index', row {row}: expected each stroke_index once per rally, "
             f"got {table['stroke_index'].iloc[row]} again in rally {table['rally_id'].iloc[row]!r} "
             f"of match {table['match_id'].iloc[row]!r}.")
-
-
-def _first_line(exc: BaseException) -> str:
-    """Give the first line of an exception's message, for one-sentence errors."""
-    text = str(exc).strip().splitlines()
-    return text[0].rstrip(".") if text else type(exc).__name__

@@ -66,13 +66,6 @@ def mirror(values: np.ndarray, sign: np.ndarray) -> np.ndarray:
     return np.asarray(values, dtype=float) * sign
 
 
-def on_receiver_half(bounce_x: np.ndarray, bounce_y: np.ndarray) -> np.ndarray:
-    """Tell, in the hitter's frame, which bounces lie on the receiver's half of the table."""
-    bx = np.asarray(bounce_x, dtype=float)
-    by = np.asarray(bounce_y, dtype=float)
-    return (bx > 0.0) & (bx <= HALF_LENGTH) & (np.abs(by) <= HALF_WIDTH)
-
-
 def cell_indices(bounce_x: np.ndarray, lateral_from_right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Give (depth, side) indices 0–2 of receiver-half bounces in the hitter's frame.
 

@@ -9,6 +9,8 @@ from .options import EXIT_OK, common, json_output, non_negative_float, positive_
 
 def add(commands) -> None:
     """Add the ``features`` subcommand."""
+    from ..features import DEFAULT_ELBOW_OFFSET, DEFAULT_SMASH_THRESHOLD
+
     sub = commands.add_parser(
         "features", help="compute the documented reward features of a stroke table",
         description="Write one row per stroke: its identifying columns and one column per "
@@ -17,9 +19,9 @@ def add(commands) -> None:
     sub.add_argument("--out", required=True, metavar="FEATURES.parquet", help="output Parquet file")
     sub.add_argument("--json", metavar="PATH", help="write the availability report as JSON")
     sub.add_argument("--smash-threshold", type=positive_float, default=None, metavar="M/S",
-                     help="ball speed from which a stroke is a smash (default 15)")
+                     help=f"ball speed from which a stroke is a smash (default {DEFAULT_SMASH_THRESHOLD:g})")
     sub.add_argument("--elbow-offset", type=non_negative_float, default=None, metavar="M",
-                     help="elbow offset toward the forehand when not measured (default 0.2)")
+                     help=f"elbow offset toward the forehand when not measured (default {DEFAULT_ELBOW_OFFSET:g})")
     common(sub)
     sub.set_defaults(run=run)
 

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..errors import LoaderError
+from ..errors import LoaderError, first_line
 from ..strokes import BOUNCE_TOLERANCE
 from ..table import HALF_LENGTH, HALF_WIDTH
 
@@ -188,12 +188,6 @@ def in_playing_area(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 def article(word: str) -> str:
     """Give 'a' or 'an' for ``word``."""
     return "an" if word[:1].lower() in "aeiou" else "a"
-
-
-def first_line(exc: BaseException) -> str:
-    """Give the first line of an exception's message, for one-sentence errors."""
-    text = str(exc).strip().splitlines()
-    return text[0].rstrip(".") if text else type(exc).__name__
 
 
 def describe(files: Sequence[Path]) -> str:

@@ -23,9 +23,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..errors import LoaderError
+from ..errors import LoaderError, first_line
 from ..strokes import rally_codes
-from ._common import bounce_on_table, expand_paths, first_line, numbers, read_csv
+from ._common import bounce_on_table, expand_paths, numbers, read_csv
 from .ball_track import TrackSettings, find_events
 from .report import Counter, LoadResult, finish
 

@@ -21,6 +21,7 @@ import numpy as np
 from scipy.special import ndtr
 
 from ..ballistics import launch_between
+from ..features import DEFAULT_ELBOW_OFFSET as ELBOW_OFFSET  # simulated elbows sit where the features assume
 from ..features import FEATURE_NAMES, shot_features
 from ..table import HALF_LENGTH, HALF_WIDTH
 from .footwork import OFF_BALANCE, Reception, receive
@@ -45,8 +46,6 @@ RETURN_FAILURE = 0.09
 RECOVERY_TIME = 0.7
 """Seconds [s] the planner expects a player to need to walk back home after a shot."""
 """Lateral distance [m] to either side of the middle at which the planner expects returns."""
-ELBOW_OFFSET = 0.2
-"""Lateral distance [m] from a player's body to its playing elbow, toward the forehand."""
 MODEL_ERROR = 0.03
 """Std [m] of where the physics lands a ball aimed without error, as the planner sees it."""
 NET_MARGIN = 0.02
@@ -191,7 +190,7 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
     columns = {"hit_x": hit_x, "hit_y": hit_y, "vx": shots.velocity[..., 0], "vy": shots.velocity[..., 1],
                "vz": shots.velocity[..., 2], "bounce_x": tx, "bounce_y": ty, "receiver_x": receiver_line,
                "receiver_y": receiver_y, "receiver_vy": receiver_vy,
-               "receiver_elbow_y": receiver_y + receiver.forehand * 0.2}
+               "receiver_elbow_y": receiver_y + receiver.forehand * ELBOW_OFFSET}
     weights = hitter.weights
     weighed = [name for name in FEATURE_NAMES if weights.get(name, 0.0) != 0.0]
     placed = [name for name in weighed if name not in ("won", "lost")]  # won and lost: from the odds below

@@ -15,11 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..ballistics import launch
+from ..features import DEFAULT_ELBOW_OFFSET
 from ..table import HALF_LENGTH
 from .footwork import OFF_BALANCE, receive, recover
 from .physics import BallState, Flight, PhysicsSettings, fly
 from .meeting import hitting_point, meeting_after_bounce
-from .planning import ELBOW_OFFSET, MAX_TOPSPIN, Choice, Situation, choose_shot, error_std
+from .planning import MAX_TOPSPIN, Choice, Situation, choose_shot, error_std
 from .profiles import PlayerProfile
 from .serves import choose_serve
 
@@ -50,7 +51,7 @@ class Player:
     @property
     def elbow(self) -> float:
         """Lateral position of the playing elbow (right-handed: toward the player's right)."""
-        return self.y + self.end * self.profile.forehand * ELBOW_OFFSET
+        return self.y + self.end * self.profile.forehand * DEFAULT_ELBOW_OFFSET
 
     def advance(self, t: float) -> None:
         """Walk back toward home until time ``t``."""
