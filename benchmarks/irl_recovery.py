@@ -21,7 +21,6 @@ import argparse
 import json
 import time
 import warnings
-
 from pathlib import Path
 
 import numpy as np

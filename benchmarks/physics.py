@@ -54,7 +54,8 @@ def typical_strokes(n: int, seed: int = 0) -> list[BallState]:
         m = 2 * (n - len(found)) + 16
         hit = np.column_stack([rng.uniform(-HALF_LENGTH - 0.7, -HALF_LENGTH - 0.1, m),
                                rng.uniform(-0.6, 0.6, m), rng.uniform(0.1, 0.6, m)])
-        target = np.column_stack([rng.uniform(0.35, HALF_LENGTH - 0.1, m), rng.uniform(-HALF_WIDTH + 0.1, HALF_WIDTH - 0.1, m)])
+        target = np.column_stack([rng.uniform(0.35, HALF_LENGTH - 0.1, m),
+                                  rng.uniform(-HALF_WIDTH + 0.1, HALF_WIDTH - 0.1, m)])
         speed = rng.uniform(5.0, 30.0, m)
         topspin = rng.uniform(-100.0, 600.0, m)
         along = target - hit[:, :2]
@@ -125,7 +126,7 @@ def bare_seconds(starts: list[BallState], schedules: list[np.ndarray], settings:
                  clock=time.process_time) -> float:
     """Time the bare pymunk step through the given step schedules, a fresh bare space per flight."""
     elapsed = 0.0
-    for start, dts in zip(starts, schedules):
+    for start, dts in zip(starts, schedules, strict=True):
         space, body = build_space(settings)
         body.position, body.velocity, body.angular_velocity = (start.x, start.z), (start.vx, start.vz), -start.wy
         step, dts = space.step, [float(dt) for dt in dts]
@@ -172,7 +173,7 @@ def main() -> None:
 
     recorded = run_flights(starts, settings, record=True)  # untimed: schedules and net crossings
     schedules = [np.diff(f.track[:-1, 0]) if f.track.shape[0] > 2 else np.zeros(0) for f in recorded]
-    schedules = [np.append(dts, f.end.t - f.track[-2, 0]) for dts, f in zip(schedules, recorded)]
+    schedules = [np.append(dts, f.end.t - f.track[-2, 0]) for dts, f in zip(schedules, recorded, strict=True)]
     bare_s = bare_seconds(starts, schedules, settings, clock)
     bare_steps = sum(len(s) for s in schedules)
 
@@ -181,8 +182,9 @@ def main() -> None:
     begin = clock()
     fixed_flights = run_flights(sample, fixed)
     fixed_s = clock() - begin
-    end_gap = max(_distance(a.end, b.end) for a, b in zip(flights, fixed_flights))
-    bounce_gap = max(_distance(a.contacts[0], b.contacts[0]) for a, b in zip(flights, fixed_flights)
+    # fixed_flights covers the first flights only: zip stops with it
+    end_gap = max(_distance(a.end, b.end) for a, b in zip(flights, fixed_flights, strict=False))
+    bounce_gap = max(_distance(a.contacts[0], b.contacts[0]) for a, b in zip(flights, fixed_flights, strict=False)
                      if a.contacts and b.contacts)
 
     drives = net_drives(200, args.seed)

@@ -58,7 +58,7 @@ def physics_only(strokes) -> dict:
               for r in strokes.itertuples()]
     lines = [-np.sign(s.x) * (HALF_LENGTH + 0.6) for s in starts]
     begin = time.process_time()
-    flights = [fly(s, line, settings=settings, record=True) for s, line in zip(starts, lines)]
+    flights = [fly(s, line, settings=settings, record=True) for s, line in zip(starts, lines, strict=True)]
     engine = time.process_time() - begin
     schedules = [np.diff(f.track[:, 0]) for f in flights]
     bare = bare_seconds(starts, schedules, settings)

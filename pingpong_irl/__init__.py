@@ -4,12 +4,35 @@ The public API is re-exported here; see the README for a tour.
 """
 
 from ._version import __version__
-from .errors import (FeatureError, FitError, FitWarning, LoaderError, OutputError, PingPongIRLError,
-                     ScenarioError, StrokeTableError)
-from .features import (CELL_FEATURES, FEATURE_NAMES, FEATURES, FeatureInfo, StrokeFeatures,
-                       compute_features, feature_table)
-from .strokes import (OPTIONAL_COLUMNS, OUTCOMES, REQUIRED_COLUMNS, credit_forced_errors, read_metadata,
-                      read_strokes, validate_strokes, write_strokes)
+from .errors import (
+    FeatureError,
+    FitError,
+    FitWarning,
+    LoaderError,
+    OutputError,
+    PingPongIRLError,
+    ScenarioError,
+    StrokeTableError,
+)
+from .features import (
+    CELL_FEATURES,
+    FEATURE_NAMES,
+    FEATURES,
+    FeatureInfo,
+    StrokeFeatures,
+    compute_features,
+    feature_table,
+)
+from .strokes import (
+    OPTIONAL_COLUMNS,
+    OUTCOMES,
+    REQUIRED_COLUMNS,
+    credit_forced_errors,
+    read_metadata,
+    read_strokes,
+    validate_strokes,
+    write_strokes,
+)
 from .table import half_turn, to_hitter_frame
 
 # The estimators, loaders and simulator are imported when first used (PEP 562), so that

@@ -6,7 +6,7 @@ import pytest
 from pingpong_irl.ballistics import integrate, topspin_vector
 from pingpong_irl.errors import FitError
 from pingpong_irl.features import CELL_FEATURES, compute_features, shot_features
-from pingpong_irl.irl import ActionProposal, PROPOSAL_PERCENTILES, window_members
+from pingpong_irl.irl import PROPOSAL_PERCENTILES, ActionProposal, window_members
 from pingpong_irl.irl.alternatives import AlternativeSampler, proposal_for
 from pingpong_irl.strokes import validate_strokes
 from pingpong_irl.table import BALL_RADIUS, HALF_LENGTH, HALF_WIDTH, NET_HEIGHT

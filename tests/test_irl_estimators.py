@@ -8,8 +8,16 @@ import pytest
 from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
 
-from pingpong_irl import (CELL_FEATURES, FitWarning, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL,
-                          compute_features, window_means, window_members)
+from pingpong_irl import (
+    CELL_FEATURES,
+    FitWarning,
+    MaxMarginGameIRL,
+    MaxMarginStateIRL,
+    RelativeEntropyIRL,
+    compute_features,
+    window_means,
+    window_members,
+)
 from pingpong_irl.errors import FitError
 from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
 

@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 from pingpong_irl.errors import FitError
-from pingpong_irl.irl import (FitWarning, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL,
-                              hoeffding_epsilon)
+from pingpong_irl.irl import FitWarning, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, hoeffding_epsilon
 
 
 @pytest.fixture(autouse=True)

@@ -13,7 +13,7 @@ import warnings
 import numpy as np
 import pytest
 
-from pingpong_irl import (FitWarning, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, reward_cosine)
+from pingpong_irl import FitWarning, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, reward_cosine
 from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
 
 SCENARIO = {"cell_long_bh": 0.45, "cell_long_mid": 0.15, "cell_short_fh": -0.35, "cell_short_mid": -0.25,

@@ -1,5 +1,7 @@
 """TT3D ball-track loader: hits, bounces and velocities found in tracks with known truth, and real files."""
 
+import itertools
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -152,7 +154,7 @@ def _independent_chains(folder) -> list[list[str]]:
         rows.append((path.stem, f["Timestamp"].iloc[0], f["Timestamp"].iloc[-1], way))
     rows.sort(key=lambda r: r[1])
     chains = [[rows[0][0]]]
-    for previous, current in zip(rows, rows[1:]):
+    for previous, current in itertools.pairwise(rows):
         if current[1] - previous[2] <= DEFAULT_GAP_S and current[3] != previous[3]:
             chains[-1].append(current[0])
         else:

@@ -16,13 +16,27 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from pingpong_irl.ballistics import (DRAG_FACTOR, MAGNUS_FACTOR, MOMENT_OF_INERTIA_FACTOR, TABLE_FRICTION,
-                                     TABLE_RESTITUTION, integrate)
+from pingpong_irl.ballistics import (
+    DRAG_FACTOR,
+    MAGNUS_FACTOR,
+    MOMENT_OF_INERTIA_FACTOR,
+    TABLE_FRICTION,
+    TABLE_RESTITUTION,
+    integrate,
+)
 from pingpong_irl.errors import ScenarioError
 from pingpong_irl.sim.air import advance
 from pingpong_irl.sim.physics import BallState, PhysicsSettings, build_space, fly
-from pingpong_irl.table import (BALL_MASS, BALL_RADIUS, GRAVITY, HALF_LENGTH, HALF_WIDTH, NET_HEIGHT,
-                                NET_OVERHANG, TABLE_HEIGHT)
+from pingpong_irl.table import (
+    BALL_MASS,
+    BALL_RADIUS,
+    GRAVITY,
+    HALF_LENGTH,
+    HALF_WIDTH,
+    NET_HEIGHT,
+    NET_OVERHANG,
+    TABLE_HEIGHT,
+)
 
 R = BALL_RADIUS
 HITTING_LINE = HALF_LENGTH + 0.5
@@ -328,7 +342,7 @@ def test_a_stroke_seen_from_the_other_end_is_the_same_stroke():
     assert other.reason == flight.reason == "hit_line"
     assert [c.kind for c in other.contacts] == [c.kind for c in flight.contacts]
     for mine, theirs in zip([c.after for c in flight.contacts] + [flight.end],
-                            [c.after for c in other.contacts] + [other.end]):
+                            [c.after for c in other.contacts] + [other.end], strict=True):
         np.testing.assert_allclose(np.array(astuple(theirs)), half_turn * np.array(astuple(mine)), atol=1e-9)
 
 

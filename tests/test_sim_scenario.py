@@ -5,8 +5,14 @@ from pathlib import Path
 import pytest
 
 from pingpong_irl.errors import ScenarioError
-from pingpong_irl.sim import (PlayerProfile, builtin_scenario, builtin_scenarios, find_scenario, load_scenario,
-                              parse_scenario)
+from pingpong_irl.sim import (
+    PlayerProfile,
+    builtin_scenario,
+    builtin_scenarios,
+    find_scenario,
+    load_scenario,
+    parse_scenario,
+)
 
 SIMULATOR = Path(__file__).resolve().parents[1] / "simulator"
 

@@ -10,10 +10,25 @@ The public names are re-exported here (``from pingpong_irl.ballistics import lau
 """
 
 from .aiming import Launch, landing, launch, launch_between
-from .contact import (MOMENT_OF_INERTIA_FACTOR, NET_FRICTION, NET_RESTITUTION, TABLE_FRICTION, TABLE_RESTITUTION,
-                      table_bounce)
-from .flight import (AIR_DENSITY, CROSS_SECTION, DRAG_COEFFICIENT, DRAG_FACTOR, LIFT_SLOPE, MAGNUS_FACTOR,
-                     acceleration, integrate, topspin_vector)
+from .contact import (
+                      MOMENT_OF_INERTIA_FACTOR,
+                      NET_FRICTION,
+                      NET_RESTITUTION,
+                      TABLE_FRICTION,
+                      TABLE_RESTITUTION,
+                      table_bounce,
+)
+from .flight import (
+                      AIR_DENSITY,
+                      CROSS_SECTION,
+                      DRAG_COEFFICIENT,
+                      DRAG_FACTOR,
+                      LIFT_SLOPE,
+                      MAGNUS_FACTOR,
+                      acceleration,
+                      integrate,
+                      topspin_vector,
+)
 from .grid import GridLookup
 from .tables import TABLE_VERSION, LaunchTable, launch_table, launch_table_problem, load_launch_table
 

@@ -37,7 +37,8 @@ class GridLookup:
         base = 0
         weights = None
         outside = False
-        for axis, inner, x, stride, expand in zip(self.grid, self.interior, coordinates, self.strides, self.expand):
+        axes = zip(self.grid, self.interior, coordinates, self.strides, self.expand, strict=True)
+        for axis, inner, x, stride, expand in axes:
             index = np.searchsorted(inner, x, side="right")  # lower node of the cell, 0 … n − 2
             low = axis[index]
             pair = np.empty((2, *shape))  # weights of the cell's lower and upper corner on this axis

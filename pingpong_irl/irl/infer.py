@@ -53,5 +53,5 @@ def infer(strokes: pd.DataFrame, method: str, experts, baseline=None, *, per_pla
         results.append(clone(estimator).fit(strokes, list(group), list(baseline)).result_.to_dict())
     payload = results[0]
     if per_player:
-        payload["players"] = {group[0]: result for group, result in zip(groups[1:], results[1:])}
+        payload["players"] = {group[0]: result for group, result in zip(groups[1:], results[1:], strict=True)}
     return payload

@@ -41,12 +41,12 @@ from threadpoolctl import threadpool_limits
 from ..errors import FitError, FitWarning
 from ..features import compute_features
 from ..strokes import validate_strokes
+from ..windows import window_means, window_members
 from .alternatives import AlternativeSampler, landing_error, proposal_for, serves
 from .base import IRLEstimator, warn_if_indistinguishable
 from .bootstrap import resample_groups
 from .data import StrokeData, as_window_matrix, player_list
 from .outcomes import check_outcome_model
-from ..windows import window_means, window_members
 from .scaling import select_columns
 
 ESS_WARNING = 20.0

@@ -57,7 +57,7 @@ class FeatureScale:
 
     def constant(self) -> list[str]:
         """Give the features that do not vary in the data."""
-        return [n for n, m, s in zip(self.names, self.mean, self.std)
+        return [n for n, m, s in zip(self.names, self.mean, self.std, strict=True)
                 if not s > CONSTANT_TOLERANCE * max(1.0, abs(m))]
 
     def select(self, names: Iterable[str]) -> FeatureScale:

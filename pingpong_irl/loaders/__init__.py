@@ -12,8 +12,16 @@ import os
 
 from ..errors import LoaderError
 from .ball_track import TrackSettings, find_events
-from .fetch import (dataset_files, fetch_dataset, fetch_lyon, fetch_openttgames, fetch_palsim, fetch_sony_ace,
-                    fetch_tt3d, get_data_home)
+from .fetch import (
+    dataset_files,
+    fetch_dataset,
+    fetch_lyon,
+    fetch_openttgames,
+    fetch_palsim,
+    fetch_sony_ace,
+    fetch_tt3d,
+    get_data_home,
+)
 from .lyon import load_lyon
 from .openttgames import load_openttgames
 from .palsim import load_palsim

@@ -24,8 +24,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import LoaderError
-from ._common import (bounce_on_table, expand_paths, in_playing_area, numbers, read_csv, read_json,
-                      texts)
+from ._common import bounce_on_table, expand_paths, in_playing_area, numbers, read_csv, read_json, texts
 from .report import Counter, LoadResult, finish
 
 SOURCE = "lyon"

@@ -8,8 +8,16 @@ from .contacts import build_space
 from .physics import BallState, Contact, Flight, PhysicsSettings, fly
 from .profiles import PlayerProfile
 from .run import SimulationResult, ground_truth, simulate, simulation_summary, truth_path
-from .scenario import (Match, Scenario, SimulationSettings, builtin_scenario, builtin_scenarios, find_scenario,
-                       load_scenario, parse_scenario)
+from .scenario import (
+                       Match,
+                       Scenario,
+                       SimulationSettings,
+                       builtin_scenario,
+                       builtin_scenarios,
+                       find_scenario,
+                       load_scenario,
+                       parse_scenario,
+)
 
 __all__ = [
     "BallState", "Contact", "Flight", "PhysicsSettings", "fly", "build_space",

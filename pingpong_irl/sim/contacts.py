@@ -31,8 +31,7 @@ from dataclasses import dataclass
 import pymunk
 
 from ..ballistics import MOMENT_OF_INERTIA_FACTOR
-from ..table import (BALL_MASS, BALL_RADIUS, GRAVITY, HALF_LENGTH, HALF_WIDTH, NET_HEIGHT, NET_OVERHANG,
-                     TABLE_HEIGHT)
+from ..table import BALL_MASS, BALL_RADIUS, GRAVITY, HALF_LENGTH, HALF_WIDTH, NET_HEIGHT, NET_OVERHANG, TABLE_HEIGHT
 from .air import advance
 from .state import BallState, PhysicsSettings
 

@@ -135,7 +135,8 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
     if overlaps(s, start.x, start.y, start.z):
         raise ScenarioError(f"fly() start ball at ({start.x}, {start.y}, {start.z}) m is inside the table or the net.")
     if start.z <= s.floor_z:
-        raise ScenarioError(f"fly() start ball height z = {start.z} m is at or below the floor; expected > {s.floor_z}.")
+        raise ScenarioError(f"fly() start ball height z = {start.z} m is at or below the floor; "
+                            f"expected > {s.floor_z}.")
     space, body = _space(settings)
     body.flight = s
     body.position = (start.x, start.z)

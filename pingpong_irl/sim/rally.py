@@ -18,12 +18,11 @@ from ..ballistics import launch
 from ..features import DEFAULT_ELBOW_OFFSET
 from ..table import HALF_LENGTH
 from .footwork import OFF_BALANCE, receive, recover
-from .physics import BallState, Flight, PhysicsSettings, fly
 from .meeting import hitting_point, meeting_after_bounce
+from .physics import BallState, Flight, PhysicsSettings, fly
 from .planning import MAX_TOPSPIN, Choice, Situation, choose_shot, error_std
 from .profiles import PlayerProfile
 from .serves import choose_serve
-
 
 
 @dataclass

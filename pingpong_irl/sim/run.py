@@ -91,7 +91,7 @@ def simulate(scenario: Scenario, *, seed: int | None = None, n_jobs: int = 1, tr
         bar = tqdm(total=total, unit="rally", desc="simulating")
     rows: list[dict] = []
     track_parts: list[pd.DataFrame] = []
-    for (m, first, last), (chunk_rows, chunk_tracks) in zip(tasks, results):
+    for (_, first, last), (chunk_rows, chunk_tracks) in zip(tasks, results, strict=True):
         rows.extend(chunk_rows)
         track_parts.extend(chunk_tracks)
         if progress:

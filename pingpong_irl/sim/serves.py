@@ -58,7 +58,8 @@ def serve_shots(situation: Situation, first_x: np.ndarray, first_y: np.ndarray, 
     velocity, spin = table_bounce(first.landing_velocity, first.spin)
     start = np.stack([first_x, first_y, np.full_like(first_x, BALL_RADIUS)], axis=-1)
     horizontal = np.hypot(velocity[..., 0], velocity[..., 1])
-    across = np.stack([-velocity[..., 1], velocity[..., 0]], axis=-1) / np.where(horizontal > 0, horizontal, 1)[..., None]
+    across = (np.stack([-velocity[..., 1], velocity[..., 0]], axis=-1)
+              / np.where(horizontal > 0, horizontal, 1)[..., None])
     spin_after = spin[..., 0] * across[..., 0] + spin[..., 1] * across[..., 1]
     bounce, time, landing_velocity = landing(start, velocity, spin_after)
     clearance = _second_flight_clearance(start, velocity, bounce, landing_velocity)

@@ -80,7 +80,7 @@ def run_demo(out_dir: str | Path, *, seed: int | None = None, force: bool = Fals
 
 
 def _expert_rewards(strokes: pd.DataFrame, experts: list[str], players: dict) -> dict:
-    """Fit RE (sampled alternatives, boosted outcomes) on each expert alone at its true horizon; compare with its truth."""
+    """Fit RE (sampled alternatives, boosted outcomes) on each expert alone at its true horizon; compare with truth."""
     found = {}
     for expert in experts:
         horizon = int(players[expert]["horizon"])
@@ -173,7 +173,8 @@ def _format(summary: dict, out: Path) -> str:
         lines.append(f"  {method:<11} " + "  ".join(f"{row[f'H{h}']:+.2f}" for h in HORIZONS))
     lines += ["", "How far ahead each player plans (held-out log-likelihood per shot, RE sampled, k-NN outcomes;",
               "a pick is clear when the 95 % rally-bootstrap interval of its lead over every other horizon",
-              "is above zero). A diagnostic, not a verdict: on the built-in scenario the simulator's own planner scores",
+              "is above zero). A diagnostic, not a verdict: on the built-in scenario the simulator's own planner "
+              "scores",
               "the experts' shots only ~0.05 nats better at H = 3 than a refitted one-shot model, so larger leads",
               "come from the estimator's continuation model (with boosted outcomes H = 1 wins for the experts):"]
     right = clear = 0

@@ -71,7 +71,7 @@ def synthetic_tracks(n_rallies: int = 20, *, rate_hz: float = 180.0, noise_m: fl
     frame = pd.DataFrame(truth)
     last_rows = frame.groupby("rally_id").tail(1).set_index("rally_id")
     winner = np.where(last_rows["outcome"] == "winner", last_rows["hitter"], last_rows["receiver"])
-    frame["rally_winner"] = frame["rally_id"].map(dict(zip(last_rows.index, winner)))
+    frame["rally_winner"] = frame["rally_id"].map(dict(zip(last_rows.index, winner, strict=True)))
     frame.insert(0, "match_id", match_id)
     frame["source"] = "synthetic-tracks"
     frame = frame.sort_values(["rally_id", "stroke_index"]).reset_index(drop=True)
