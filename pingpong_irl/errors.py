@@ -34,6 +34,10 @@ class OutputError(PingPongIRLError, OSError):
     """An output path cannot be written (exists without --force, or is an input)."""
 
 
+class ParameterError(PingPongIRLError, ValueError):
+    """An estimator or study was given a parameter value outside what it accepts."""
+
+
 class FitWarning(UserWarning):
     """A fit went through, but its result needs care (the message says why)."""
 

@@ -25,11 +25,15 @@ def add(commands) -> None:
                      help="comma-separated baseline player ids (default: every other player)")
     sub.add_argument("--alternatives", choices=("sampled", "players"), default="sampled",
                      help="re only: shots sampled at the experts' states (default) or baseline players' windows")
-    sub.add_argument("--elevation", choices=("uniform", "ballistic"), default="uniform",
-                     help="re sampled only: elevation of sampled shots, uniform (default) or from the flight model")
-    sub.add_argument("--outcome-model", choices=("knn", "boosting"), default="knn",
-                     help="re sampled only: how an alternative's won/lost are estimated, k-NN regression (default) "
-                          "or gradient-boosted trees (better rewards at a known horizon)")
+    sub.add_argument("--elevation", choices=("auto", "ballistic", "uniform"), default="auto",
+                     help="re sampled only: elevation of sampled shots: from the flight model where it explains the "
+                          "recorded launches (auto, default), always from it (ballistic), or drawn within the "
+                          "recorded range (uniform)")
+    sub.add_argument("--n-alternatives", type=positive_int, default=32, metavar="K",
+                     help="re sampled only: alternative shots drawn at each expert stroke (default 32)")
+    sub.add_argument("--latent-aims", type=non_negative_int, default=16, metavar="M",
+                     help="re sampled only: aims the recorded shot may have come from, given its execution error "
+                          "(default 16; 0 scores the recorded shot where it came down)")
     sub.add_argument("--include-serves", action="store_true",
                      help="re sampled only: fit serves too (default: left out, a serve is none of the sampled "
                           "direct shots)")
@@ -58,8 +62,11 @@ def run(args: argparse.Namespace) -> int:
     if args.features:
         params["features"] = [f.strip() for f in args.features.split(",") if f.strip()]
     if args.method == "re":
-        params.update(alternatives=args.alternatives, elevation=args.elevation, include_serves=args.include_serves,
-                      outcome_model=args.outcome_model)
+        from ..irl import ShotSampler
+
+        params["alternatives"] = args.alternatives if args.alternatives == "players" else ShotSampler(
+            n_alternatives=args.n_alternatives, n_aims=args.latent_aims, elevation=args.elevation,
+            include_serves=args.include_serves)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the fit's warnings are in its diagnostics, printed below
         payload = infer(strokes, args.method, args.experts, args.baseline, per_player=args.per_player,

@@ -9,11 +9,11 @@ re-exported here.
 
 from ..errors import FitWarning
 from ..windows import check_horizon, rally_offset_rows, window_means, window_members, window_table
-from .alternatives import PROPOSAL_PERCENTILES, ActionProposal
 from .infer import infer, make_estimator
 from .max_margin import MaxMarginGameIRL, MaxMarginStateIRL
 from .relative_entropy import RelativeEntropyIRL, hoeffding_epsilon
 from .result import IRLResult
+from .sampler import ShotSampler
 from .scaling import FeatureScale
 from .states import STATE_COLUMNS, StrokeStates, stroke_states
 from .weights import centre_cells, reward_cosine
@@ -22,7 +22,7 @@ __all__ = [
     "MaxMarginGameIRL", "MaxMarginStateIRL", "RelativeEntropyIRL", "IRLResult", "FitWarning",
     "infer", "make_estimator",
     "FeatureScale", "reward_cosine", "centre_cells", "hoeffding_epsilon",
-    "ActionProposal", "PROPOSAL_PERCENTILES",
+    "ShotSampler",
     "STATE_COLUMNS", "StrokeStates", "stroke_states",
     "check_horizon", "rally_offset_rows", "window_means", "window_members", "window_table",
 ]

@@ -107,7 +107,7 @@ class IRLEstimator(BaseEstimator):
         diagnostics = {"method": self.method, "variant": self._variant(), **diagnostics, **info,
                        "time_s": time.perf_counter() - started, "warnings": list(dict.fromkeys(messages))}
         self.result_ = IRLResult(self.method, horizon, tuple(experts), tuple(baseline), per_std.rename("per_std"),
-                                 raw.rename("raw"), scale.to_frame(), ci, diagnostics, self.get_params(deep=False))
+                                 raw.rename("raw"), scale.to_frame(), ci, diagnostics, _settings(self))
         self.horizon_ = horizon
         self.weights_ = self.result_.weights
         self.raw_weights_ = self.result_.raw_weights
@@ -196,3 +196,15 @@ def _outside_package_level() -> int:
     while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(package + os.sep):
         frame, level = frame.f_back, level + 1
     return level
+
+
+def _settings(estimator) -> dict:
+    """Give the estimator's parameters as plain data: nested strategy objects by their class and parameters."""
+    out = {}
+    for name, value in estimator.get_params(deep=False).items():
+        if hasattr(value, "get_params"):
+            out[name] = type(value).__name__
+            out.update({f"{name}__{k}": v for k, v in value.get_params(deep=False).items()})
+        else:
+            out[name] = value
+    return out

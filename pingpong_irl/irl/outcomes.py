@@ -1,124 +1,215 @@
-"""What a sampled alternative shot leads to: the estimated chances that it wins or fails.
+"""What a shot leads to: the chance that the receiver fails to return it, and the chance that it fails itself.
 
-An alternative shot (:mod:`pingpong_irl.irl.alternatives`) was never played, so its
-``won`` and ``lost`` are estimated from the recorded strokes' own outcomes (in,
-winner, failed) on their standardised (state, launch) inputs. Two learners
-(``outcome_model`` of :class:`~pingpong_irl.irl.relative_entropy.RelativeEntropyIRL`):
+A shot that was never played has no outcome, so its ``won`` and ``lost`` are estimated from
+the recorded strokes, cross-fitted by rally folds (a stroke's own outcome never informs the
+estimates at its own state). Two questions are answered apart, since they are learned from
+different evidence:
 
-* ``"knn"`` (default): k-NN regression of the two indicators
-  (:class:`~sklearn.neighbors.KNeighborsRegressor`, the k of the continuation's);
-* ``"boosting"``: one multi-class classifier of gradient-boosted trees
-  (:class:`~sklearn.ensemble.HistGradientBoostingClassifier`, stopped early on a
-  held-out tenth), whose class probabilities give ``won`` and ``lost``.
+* **won**: the receiver fails to return a ball that landed at a given place, at that speed,
+  from this state — a classifier (gradient-boosted trees) of the recorded landed balls,
+  on the shot's placement and launch features and the state;
+* **lost**: the shot fails. A player aims and misses by an execution error, so an aim near
+  a line or a low net crossing fails more often. The error is Gaussian with a spread σ
+  that depends on the state and the speed; σ is calibrated so that the recorded landings,
+  as aims, go out as often as a classifier of the recorded out rate at that state and speed
+  says (no shape of σ is assumed). Balls into the net: when launches are trusted, a shot
+  crossing the net with clearance c fails with 1 − Φ(c / σ_net), σ_net calibrated the same
+  way on the recorded shots' clearances and net rate; otherwise the recorded net rate at
+  that state and speed.
 
-Why the trees, and why they are not the default. The k-NN distance weighs all 18
-standardised inputs alike, but whether a shot fails or wins turns on a few of them and on
-how they combine (speed against the hit height and the hitter's balance, direction
-against where the receiver stands). Measured on the two far-sighted experts of
-``simulator/paper.toml`` (seed 7) by swapping parts of the candidate sets in a
-throwaway diagnostic (cosine to the true reward, H = 1, expert_1 / expert_2):
-
-=============================================================  ==============
-candidate sets                                                 cosine
-=============================================================  ==============
-the estimator's (uniform proposal, k-NN outcomes)              0.43 / 0.21
-the planner's own candidates and outcome odds (an oracle)      0.84 / 0.83
-the ballistic proposal with the planner's outcome odds         0.87 / 0.86
-the uniform proposal with the planner's outcome odds           0.82 / 0.46
-the planner's own candidates with k-NN outcomes                0.64 / 0.17
-the uniform proposal with boosted outcomes                     0.68 / 0.62
-=============================================================  ==============
-
-So the outcome model, not the proposal's ranges, is what limits recovery there. At the
-planner's candidates the k-NN predictions of ``lost`` varied within a state a quarter as
-much as the planner's own odds (std 0.05 against 0.19; within-state correlation 0.41,
-the trees' 0.54): the alternatives hardly differed in risk, and the fit read the experts'
-caution as a dislike of fast balls (``smash`` −0.5 per std, ``won`` +0.16 where the truth
-has +1.25). Cross-validated over rallies (5 folds, non-serve strokes of every player),
-the trees' log-loss is the lower for both outcomes: winner 0.43 against 0.46, failed 0.30
-against 0.38 (a constant: 0.53, 0.45). With the trees the experts' cosines rose from
-0.21–0.70 to 0.62–0.76 at H = 1 and from 0.26–0.51 to 0.69–0.89 at H = 3 (scenario seeds
-7, 8, 9), and the experts-against-naive fit's from 0.63 / 0.38 / 0.26 to 0.86 / 0.75 /
-0.61 at H = 1 / 2 / 3 (seed 7). But the held-out likelihood then prefers H = 1 for both
-experts (clearly: expert_1 −2.53 at H = 1 against −3.02 at H = 3 nats per shot), so the
-demo's horizon study picks the true horizon for 3 of 7 players instead of 6: with the
-trees the one-shot model explains the experts' shots better than the window model, whose
-later strokes remain a k-NN regression. Two changes to the continuation left the experts
-clearly at H = 1: regressing it over the returned strokes only and weighting it by the
-estimated chance of a return (5 of 7: every naive player clearly H = 1), and taking the
-expected window mean exactly, f·E[1/(1+N)] + E[L/(1+N)] (also with trees per column).
-On the greedy attacker against a random feeder (``tests/test_irl_recovery.py``, seed 22)
-the trees cost a little: uniform 0.91 → 0.86, ballistic 0.96 → 0.92; the toys are
-unchanged. Use ``"boosting"`` to recover a reward at a known horizon, the default to
-compare horizons.
-
-Outcomes of too few strokes for the trees (fewer than :data:`BOOSTING_MIN_STROKES`, or
-an outcome seen only once) fall back to the k-NN regression, as the fit's diagnostics say.
+Why not regress outcomes on the launch directly: a failed ball's launch determines its
+failure, so a flexible learner reads the risk of the *realised* shot, not of the aimed
+one, and the fit then takes failures for choices (``docs/rewards.md``).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+from scipy.special import ndtr
 from sklearn.ensemble import HistGradientBoostingClassifier
-from sklearn.neighbors import KNeighborsRegressor
+from threadpoolctl import threadpool_limits
 
-from ..errors import FitError
+from ..features import OUTCOME_CODES, shot_features
+from ..table import HALF_LENGTH, HALF_WIDTH
+from .shots import Shots, StrokeShots
 
-OUTCOME_MODELS = ("knn", "boosting")
-"""How an alternative's outcome is estimated: k-NN regression (default) or gradient-boosted trees."""
-BOOSTING_MIN_STROKES = 100
-"""Fewest strokes the outcome trees are fitted on (a tenth is held out to stop them); fewer: k-NN regression."""
-BOOSTING_SETTINGS = {"learning_rate": 0.05, "max_iter": 500, "early_stopping": True, "validation_fraction": 0.1,
-                     "n_iter_no_change": 10, "random_state": 0}
-"""Settings of the outcome trees. Stopped by the held-out tenth's log-loss (50–75 rounds on the paper scenario;
-without stopping, 200 rounds over-fitted the winners: log-loss 0.48). The held-out split has a fixed seed, so the
-same strokes give the same outcome model in every fit and fits with different horizons compare shot by shot."""
-
-
-def check_outcome_model(name: str) -> None:
-    """Raise :class:`FitError` unless ``name`` is one of :data:`OUTCOME_MODELS`."""
-    if name not in OUTCOME_MODELS:
-        raise FitError(f"outcome_model: expected one of {', '.join(map(repr, OUTCOME_MODELS))}, got {name!r}.")
+OUTCOME_INPUTS = ("edge_side", "edge_end", "opp_distance", "opp_motion", "elbow_distance", "ball_speed",
+                  "angle_lateral", "angle_elevation")
+"""Shot features the chance of a winner is learned on, besides the state."""
+MIN_CLASSIFIER_STROKES = 60
+"""Fewest strokes (and 5 of each class) a classifier is trained on; fewer: a smoothed constant rate."""
+TREE_SETTINGS = {"learning_rate": 0.1, "max_iter": 200, "max_leaf_nodes": 15, "min_samples_leaf": 20,
+                 "early_stopping": True, "validation_fraction": 0.15, "n_iter_no_change": 10}
+"""Gradient-boosted trees of the outcome classifiers, stopped early on a held-out share of their strokes."""
+_SIGMA_GRID = np.geomspace(0.003, 3.0, 240)
 
 
-def fit_outcomes(inputs: np.ndarray, won: np.ndarray, lost: np.ndarray, model: str, k: int):
-    """Give the fitted outcome model of strokes with ``inputs`` (m, ·) and outcomes, and which learner it is.
+@dataclass
+class OutcomeModel:
+    """P(winner) and P(own failure) of shots at recorded strokes' states (see the module docstring)."""
 
-    The model's ``predict(inputs)`` gives (·, 2) estimated P(winner), P(failed).
-    ``model`` "boosting" falls back to "knn" (k neighbours) when the strokes are too few
-    for the trees (see the module docstring).
-    """
-    check_outcome_model(model)
-    classes = np.where(won, 1, np.where(lost, 2, 0))
-    counts = np.bincount(classes, minlength=3)
-    seen = counts[counts > 0]
-    if model == "boosting" and len(classes) >= BOOSTING_MIN_STROKES and len(seen) > 1 and seen.min() > 1:
-        return BoostedOutcomes().fit(inputs, classes), "boosting"
-    targets = np.column_stack([won, lost]).astype(float)
-    return KNeighborsRegressor(n_neighbors=k, algorithm="brute").fit(inputs, targets), "knn"
+    n_folds: int = 3
+    random_state: int = 0
 
+    def fit(self, shots: StrokeShots, rows: np.ndarray, clearance: np.ndarray | None = None) -> OutcomeModel:
+        """Learn from the strokes on ``rows``; give self.
 
-class BoostedOutcomes:
-    """P(winner) and P(failed) of strokes from their (state, launch) inputs: gradient-boosted trees.
-
-    One multi-class model of the outcome (0 in, 1 winner, 2 failed), so the two
-    probabilities never sum above 1; ``predict`` gives them as the (m, 2) columns the
-    k-NN regression of the indicators gives (0 for an outcome never seen).
-    """
-
-    def fit(self, inputs: np.ndarray, classes: np.ndarray) -> BoostedOutcomes:
-        """Fit the trees on (m, ·) inputs and their (m,) outcome classes; give self."""
-        self._model = HistGradientBoostingClassifier(**BOOSTING_SETTINGS).fit(inputs, classes)
-        known = list(self._model.classes_)
-        self._columns = [known.index(c) if c in known else -1 for c in (1, 2)]
+        ``clearance`` (trusted launches only) holds the net clearance [m] of the recorded landed shots on
+        ``rows`` (NaN elsewhere), the evidence the net-failure model is calibrated on.
+        """
+        rows = np.asarray(rows)
+        outcome = shots.outcome[rows]
+        landed = rows[(outcome < OUTCOME_CODES["net"]) & np.isfinite(shots.landing[rows]).all(axis=1)]
+        observed = shots.observed(landed)
+        won_inputs = self._won_inputs(shots, landed, observed)
+        won = shots.outcome[landed] == OUTCOME_CODES["winner"]
+        rate_inputs = self._rate_inputs(shots, rows, shots.speed[rows][:, None])
+        out = shots.outcome[rows] == OUTCOME_CODES["out"]
+        net = shots.outcome[rows] == OUTCOME_CODES["net"]
+        self.folds_ = max(int(self.n_folds), 1)
+        self.won_, self.out_, self.net_ = [], [], []
+        for fold in range(self.folds_):
+            keep_landed = shots.folds[landed] != fold if self.folds_ > 1 else slice(None)
+            keep = shots.folds[rows] != fold if self.folds_ > 1 else slice(None)
+            self.won_.append(_classifier(won_inputs[keep_landed], won[keep_landed], self.random_state, WON_LEARNER))
+            self.out_.append(_classifier(rate_inputs[keep], out[keep], self.random_state))
+            self.net_.append(_classifier(rate_inputs[keep], net[keep], self.random_state))
+        # m(σ): how often the recorded landings would fail as aims with error σ (monotone in σ)
+        aims = np.clip(shots.landing[landed], [0.0, -HALF_WIDTH], [HALF_LENGTH, HALF_WIDTH])
+        self.failure_by_sigma_ = np.array([1.0 - _inside(aims[:, 0], aims[:, 1], s).mean() for s in _SIGMA_GRID])
+        self.trusted_launch_ = shots.trusted_launch
+        if clearance is not None:  # n(σ_net): how often the recorded clearances would fail with height error σ_net
+            c = clearance[np.isfinite(clearance)]
+            self.net_by_sigma_ = np.array([1.0 - ndtr(c / s).mean() if len(c) else 0.0 for s in _SIGMA_GRID])
+        else:
+            self.net_by_sigma_ = None
+        self.counts_ = {"landed": int(len(landed)), "winners": int(won.sum()), "out": int(out.sum()),
+                        "net": int(net.sum()), "strokes": int(len(rows))}
         return self
 
-    @property
-    def rounds(self) -> int:
-        """Boosting rounds kept by early stopping."""
-        return int(self._model.n_iter_)
+    def sigma(self, shots: StrokeShots, rows: np.ndarray, speed: np.ndarray) -> np.ndarray:
+        """Give the execution error σ [m] of shots at ``speed`` (n, k) at the strokes on ``rows``."""
+        p_out = self._by_fold(self.out_, shots, rows, self._rate_inputs(shots, rows, speed), speed.shape)
+        return np.interp(p_out, self.failure_by_sigma_, _SIGMA_GRID)
 
-    def predict(self, inputs: np.ndarray) -> np.ndarray:
-        """Give the (m, 2) estimated P(winner), P(failed) of strokes with these inputs."""
-        p = self._model.predict_proba(inputs)
-        return np.column_stack([p[:, c] if c >= 0 else np.zeros(len(p)) for c in self._columns])
+    def predict(self, shots: StrokeShots, rows: np.ndarray, candidates: Shots) -> tuple[np.ndarray, np.ndarray]:
+        """Give (won, lost), each (n, k), of the candidate shots at the strokes on ``rows``."""
+        shape = candidates.aim_x.shape
+        speed = np.broadcast_to(candidates.speed, shape)
+        sigma = self.sigma(shots, rows, speed)
+        inside = _inside(candidates.aim_x, candidates.aim_y, sigma)
+        p_net = self._by_fold(self.net_, shots, rows, self._rate_inputs(shots, rows, speed), shape)
+        if candidates.net_clearance is not None and self.net_by_sigma_ is not None:
+            sigma_net = np.interp(p_net, self.net_by_sigma_, _SIGMA_GRID)
+            over_net = ndtr(candidates.net_clearance / np.maximum(sigma_net, 1e-6))
+        else:
+            over_net = 1.0 - p_net
+        p_in = inside * over_net
+        p_winner = self._by_fold(self.won_, shots, rows, self._won_inputs(shots, rows, candidates), shape)
+        return p_in * p_winner, 1.0 - p_in
+
+    def describe(self) -> dict:
+        """Give the model's settings and the strokes it learned from, as plain data."""
+        return {"won": "gradient-boosted trees of landed balls (placement, launch, state)",
+                "lost": "Gaussian execution error at the aim, σ calibrated to the recorded out rate by state and "
+                        "speed; net " + ("from the flight model's clearance, its error calibrated the same way"
+                                         if self.net_by_sigma_ is not None else
+                                         "from the recorded net rate by state and speed"),
+                "cross_fitting_folds": self.folds_, **self.counts_}
+
+    # --- inputs --------------------------------------------------------------------------
+
+    @staticmethod
+    def _won_inputs(shots: StrokeShots, rows: np.ndarray, candidates: Shots) -> np.ndarray:
+        """Give (n·k, ·) inputs of the winner classifier: the shots' placement and launch features and the state."""
+        n, k = candidates.aim_x.shape
+        sign = shots.sign[rows][:, None]
+        v = np.broadcast_to(candidates.velocity, (n, k, 3))
+        columns = {**shots.receiver_columns(rows), "vx": sign * v[..., 0], "vy": sign * v[..., 1],
+                   "vz": v[..., 2], "bounce_x": sign * candidates.aim_x, "bounce_y": sign * candidates.aim_y}
+        values = shot_features(columns, np.zeros((n, k), dtype=np.int64), shots.forehand[rows][:, None],
+                               only=OUTCOME_INPUTS)
+        placed = np.stack([np.broadcast_to(values[name], (n, k)) for name in OUTCOME_INPUTS], axis=-1)
+        state = np.broadcast_to(shots.states[rows][:, None, :], (n, k, shots.states.shape[1]))
+        return np.concatenate([placed, state], axis=-1).reshape(n * k, -1)
+
+    @staticmethod
+    def _rate_inputs(shots: StrokeShots, rows: np.ndarray, speed: np.ndarray) -> np.ndarray:
+        """Give (n·k, ·) inputs of the failure-rate classifiers: the state and the shot's speed."""
+        n, k = speed.shape
+        state = np.broadcast_to(shots.states[rows][:, None, :], (n, k, shots.states.shape[1]))
+        return np.concatenate([state, speed[..., None]], axis=-1).reshape(n * k, -1)
+
+    def _by_fold(self, models: list, shots: StrokeShots, rows: np.ndarray, inputs: np.ndarray,
+                 shape: tuple[int, int]) -> np.ndarray:
+        """Give each stroke's predictions from the model that did not learn from the stroke's fold."""
+        out = np.empty(shape[0] * shape[1])
+        fold = np.repeat(shots.folds[rows] % self.folds_, shape[1])
+        for f, model in enumerate(models):
+            picked = fold == f
+            if picked.any():
+                out[picked] = model.probability(inputs[picked])
+        return out.reshape(shape)
+
+
+@dataclass(frozen=True)
+class _Rate:
+    """A smoothed constant rate: the classifier of too few strokes."""
+
+    rate: float
+
+    def probability(self, inputs: np.ndarray) -> np.ndarray:
+        return np.full(len(inputs), self.rate)
+
+
+@dataclass(frozen=True)
+class _Trees:
+    model: HistGradientBoostingClassifier
+
+    def probability(self, inputs: np.ndarray) -> np.ndarray:
+        with threadpool_limits(limits=1, user_api="openmp"):
+            return self.model.predict_proba(inputs)[:, 1]
+
+
+WON_LEARNER = "trees"
+
+
+@dataclass(frozen=True)
+class _Linear:
+    model: object
+
+    def probability(self, inputs: np.ndarray) -> np.ndarray:
+        return self.model.predict_proba(np.nan_to_num(inputs))[:, 1]
+
+
+def _classifier(inputs: np.ndarray, labels: np.ndarray, random_state: int, learner: str = "trees"):
+    """Give a fitted classifier of ``labels`` (trees, or a constant rate for too few strokes of either class)."""
+    labels = np.asarray(labels, dtype=bool)
+    positives = int(labels.sum())
+    if len(labels) < MIN_CLASSIFIER_STROKES or positives < 5 or len(labels) - positives < 5:
+        return _Rate((positives + 0.5) / (len(labels) + 1.0))
+    if learner.startswith("spline") or learner == "logistic":
+        from sklearn.linear_model import LogisticRegression
+        from sklearn.pipeline import make_pipeline
+        from sklearn.preprocessing import SplineTransformer, StandardScaler
+        steps = [StandardScaler()] + ([SplineTransformer(n_knots=4, degree=2)] if learner.startswith("spline") else [])
+        C = float(learner.split(":")[1]) if ":" in learner else 1.0
+        return _Linear(make_pipeline(*steps, LogisticRegression(C=C, max_iter=2000)).fit(np.nan_to_num(inputs), labels.astype(int)))
+    if learner.startswith("trees:"):
+        leaf = int(learner.split(":")[1])
+        trees = HistGradientBoostingClassifier(**{**TREE_SETTINGS, "min_samples_leaf": leaf, "max_leaf_nodes": 8, "l2_regularization": 1.0}, random_state=random_state)
+        with threadpool_limits(limits=1, user_api="openmp"):
+            return _Trees(trees.fit(inputs, labels.astype(int)))
+    trees = HistGradientBoostingClassifier(**TREE_SETTINGS, random_state=random_state)
+    # One thread: on a few thousand strokes the trees' threads cost more than they save (more so on a busy machine).
+    with threadpool_limits(limits=1, user_api="openmp"):
+        return _Trees(trees.fit(inputs, labels.astype(int)))
+
+
+def _inside(x: np.ndarray, y: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """Give the chance that a ball aimed at (x, y) with Gaussian error σ bounces on the receiver's half."""
+    sigma = np.maximum(sigma, 1e-6)
+    return ((ndtr((HALF_LENGTH - x) / sigma) - ndtr(-x / sigma))
+            * (ndtr((HALF_WIDTH - y) / sigma) - ndtr((-HALF_WIDTH - y) / sigma)))

@@ -1,0 +1,154 @@
+"""The sampled-alternatives strategy of relative-entropy IRL: its settings, and what it learns from the strokes.
+
+:class:`ShotSampler` holds every setting that applies only to sampled alternatives (so
+the estimator's other parameters mean the same for both kinds of baseline). Fitted, it
+holds the proposal, the outcome model and, for horizons above 1, the continuation, and
+turns any strokes into choice sets (:mod:`.choice_sets`). Launches are trusted, and the
+proposal is ballistic, when the flight model lands the recorded launches within
+:data:`~.shots.FLIGHT_MODEL_TOLERANCE` of their recorded bounces; otherwise elevations are
+drawn within the recorded range and the fit says so.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pandas as pd
+from sklearn.base import BaseEstimator
+
+from ..errors import FitWarning, ParameterError
+from ..features import OUTCOME_CODES
+from ..parameters import check_parameters
+from .choice_sets import ChoiceSets, build_choice_sets
+from .continuation import Continuation
+from .outcomes import OutcomeModel
+from .states import StateScale, stroke_states
+from .shots import ELEVATION_METHODS, FLIGHT_MODEL_TOLERANCE, TOPSPIN_LIMITS, ShotProposal, StrokeShots
+
+__all__ = ["ShotSampler", "landing_error"]
+
+
+class ShotSampler(BaseEstimator):
+    """How RE draws the alternatives of each expert stroke and estimates what they lead to.
+
+    ``n_alternatives`` shots per stroke from the proposal; ``n_aims`` latent aims of the
+    observed shot (0: the observed shot is one candidate where it came down);
+    ``elevation`` "auto" (ballistic when the flight model explains the recorded launches),
+    "ballistic" or "uniform"; ``speed_range``/``elevation_range`` override the recorded
+    ranges; ``include_serves`` fits serves too (a serve bounces on its own half first and
+    is none of the proposal's shots); ``n_folds`` cross-fits the outcome model by rallies;
+    ``k_neighbors`` sets the continuation's k-NN (default √m within [10, 100]).
+    """
+
+    _parameter_constraints = {
+        "n_alternatives": ("int", 1, None), "n_aims": ("int", 0, None), "elevation": ("choice", ELEVATION_METHODS),
+        "include_serves": ("bool",), "n_folds": ("int", 1, 20), "k_neighbors": ("int or None", 1, None),
+    }
+
+    def __init__(self, *, n_alternatives: int = 32, n_aims: int = 16, elevation: str = "auto", speed_range=None,
+                 elevation_range=None, include_serves: bool = False, n_folds: int = 3, k_neighbors=None):
+        self.n_alternatives = n_alternatives
+        self.n_aims = n_aims
+        self.elevation = elevation
+        self.speed_range = speed_range
+        self.elevation_range = elevation_range
+        self.include_serves = include_serves
+        self.n_folds = n_folds
+        self.k_neighbors = k_neighbors
+
+    def fit(self, strokes: pd.DataFrame, values: np.ndarray, members: np.ndarray, rows: np.ndarray,
+            continuation_rows: np.ndarray, horizon: int, random_state: int = 0) -> ShotSampler:
+        """Learn the proposal and outcome model from ``rows`` and the continuation from ``continuation_rows``."""
+        check_parameters(self)
+        error, compared = landing_error(strokes, rows)
+        self.flight_model_check_ = {"median_landing_error_m": error, "landings_compared": compared,
+                                    "tolerance_m": FLIGHT_MODEL_TOLERANCE}
+        trusted = bool(np.isfinite(error) and error <= FLIGHT_MODEL_TOLERANCE)
+        if self.elevation == "ballistic":
+            trusted = True
+        elevation = self.elevation if self.elevation != "auto" else ("ballistic" if trusted else "uniform")
+        states = stroke_states(strokes)
+        self.state_scale_ = StateScale.of(states.values.to_numpy(dtype=float)[rows], states.columns)
+        self.state_columns_ = states.columns
+        self.trusted_launch_ = trusted and elevation == "ballistic"
+        shots = self.shots_of(strokes)
+        self.proposal_ = ShotProposal(elevation, self.speed_range, self.elevation_range,
+                                      random_state=random_state).fit(shots, rows)
+        if self.elevation == "auto" and elevation == "uniform" and compared:
+            warnings.warn(f"RE: the flight model lands the recorded launches a median {error:.2f} m from their "
+                          f"recorded bounces (above {FLIGHT_MODEL_TOLERANCE} m), so launches are not trusted: the "
+                          f"alternatives' elevations are drawn within the recorded range and a failed ball's landing "
+                          f"counts as unknown.", FitWarning, stacklevel=3)
+        clearance = None
+        if self.trusted_launch_:
+            observed = shots.observed(rows)
+            flown = self.proposal_.launch(shots, rows, observed.aim_x, observed.aim_y, observed.speed, None)
+            clearance = np.where(observed.valid & ~shots.failed[rows][:, None] & flown.valid,
+                                 flown.net_clearance, np.nan)[:, 0]
+        self.outcomes_ = OutcomeModel(n_folds=self.n_folds, random_state=random_state).fit(shots, rows, clearance)
+        self.horizon_ = int(horizon)
+        self.continuation_ = (Continuation(self.k_neighbors, random_state).fit(shots, values, members,
+                                                                               continuation_rows)
+                              if horizon > 1 else None)
+        return self
+
+    def shots_of(self, strokes: pd.DataFrame) -> StrokeShots:
+        """Give ``strokes`` as shots under the fitted state scale and launch trust."""
+        return StrokeShots.of(strokes, None, self.n_folds, self.trusted_launch_, state_scale=self.state_scale_,
+                              state_columns=self.state_columns_)
+
+    def choice_sets(self, strokes: pd.DataFrame, rows: np.ndarray, names, rng: np.random.Generator) -> ChoiceSets:
+        """Give the choice sets (raw window features) of the strokes on ``rows``."""
+        return build_choice_sets(self.shots_of(strokes), rows, names, self.proposal_, self.outcomes_,
+                                 self.continuation_, int(self.n_alternatives), int(self.n_aims), rng)
+
+    def describe(self) -> dict:
+        """Give the fitted strategy as plain data (for the fit's diagnostics)."""
+        out = {"proposal": self.proposal_.describe(), "n_alternatives": int(self.n_alternatives),
+               "latent_aims": int(self.n_aims), "outcomes": self.outcomes_.describe(),
+               "flight_model_check": self.flight_model_check_, "launches_trusted": self.trusted_launch_}
+        if self.continuation_ is not None:
+            out.update(self.continuation_.describe())
+        return out
+
+
+def landing_error(strokes: pd.DataFrame, rows: np.ndarray) -> tuple[float, int]:
+    """Give the median distance [m] from recorded bounces to the flight model's landings, and how many were compared.
+
+    Over the landed non-serve strokes on ``rows`` with a launch velocity and a bounce:
+    each recorded launch (velocity, hit height, topspin from the recorded spin, 0 where
+    none is recorded) is flown by :func:`pingpong_irl.ballistics.landing`. A stroke whose
+    flight the model cannot land counts as infinitely far; NaN when nothing is comparable.
+    """
+    from ..ballistics import landing
+
+    table = strokes.iloc[np.asarray(rows)]
+
+    def column(name: str) -> np.ndarray:
+        return (table[name].to_numpy(dtype=float, na_value=np.nan) if name in table.columns
+                else np.zeros(len(table)))
+
+    velocity = np.stack([column("vx"), column("vy"), column("vz")], axis=-1)
+    hit = np.stack([column("hit_x"), column("hit_y"), column("hit_z")], axis=-1)
+    bounce = np.stack([column("bounce_x"), column("bounce_y")], axis=-1)
+    codes = table["outcome"].cat.codes.to_numpy()
+    usable = ((codes < OUTCOME_CODES["net"]) & (table["stroke_index"].to_numpy() > 0)
+              & np.isfinite(velocity).all(axis=1) & np.isfinite(hit).all(axis=1) & np.isfinite(bounce).all(axis=1))
+    if not usable.any():
+        return float("nan"), 0
+    v, flat = velocity[usable], np.hypot(velocity[usable, 0], velocity[usable, 1])
+    spin_x, spin_y = np.nan_to_num(column("spin_x")[usable]), np.nan_to_num(column("spin_y")[usable])
+    topspin = np.divide(-v[:, 1] * spin_x + v[:, 0] * spin_y, flat, out=np.zeros_like(flat), where=flat > 0)
+    landed, _, _ = landing(hit[usable], v, np.clip(topspin, *TOPSPIN_LIMITS))
+    distance = np.hypot(*(landed - bounce[usable]).T)
+    return float(np.median(np.where(np.isfinite(distance), distance, np.inf))), int(usable.sum())
+
+
+def check_sampler(value) -> ShotSampler:
+    """Give the sampled-alternatives strategy of an ``alternatives`` parameter ('sampled' or a ShotSampler)."""
+    if isinstance(value, ShotSampler):
+        return value
+    if value == "sampled":
+        return ShotSampler()
+    raise ParameterError(f"alternatives: expected 'sampled', 'players' or a ShotSampler, got {value!r}.")
