@@ -7,12 +7,14 @@ different evidence:
 
 * **won**: the receiver fails to return a ball that landed at a given place, at that speed,
   from this state — a classifier (gradient-boosted trees) of the recorded landed balls,
-  on the shot's placement and launch features and the state;
+  on the shot's placement and launch features, the state and who hits and who receives
+  (players differ: pooled, a player who errs more than the others looked as if it chose to);
 * **lost**: the shot fails. A player aims and misses by an execution error, so an aim near
   a line or a low net crossing fails more often. The error is Gaussian with a spread σ
   that depends on the state and the speed; σ is calibrated so that the recorded landings,
   as aims, go out as often as a classifier of the recorded out rate at that state and speed
-  says (no shape of σ is assumed). Balls into the net: when launches are trusted, a shot
+  implies (no shape of σ is assumed; a failed ball's own aim, near where it failed, counts
+  as failing half the time). Balls into the net: when launches are trusted, a shot
   crossing the net with clearance c fails with 1 − Φ(c / σ_net), σ_net calibrated the same
   way on the recorded shots' clearances and net rate; otherwise the recorded net rate at
   that state and speed.
@@ -35,9 +37,11 @@ from ..features import OUTCOME_CODES, shot_features
 from ..table import HALF_LENGTH, HALF_WIDTH
 from .shots import Shots, StrokeShots
 
-OUTCOME_INPUTS = ("edge_side", "edge_end", "opp_distance", "opp_motion", "elbow_distance", "ball_speed",
-                  "angle_lateral", "angle_elevation")
-"""Shot features the chance of a winner is learned on, besides the state."""
+PLACEMENT_INPUTS = ("edge_side", "edge_end", "opp_distance", "opp_motion", "elbow_distance")
+LAUNCH_INPUTS = ("ball_speed", "angle_lateral", "angle_elevation")
+"""Shot features the chance of a winner is learned on, besides the state: where the ball lands and how it was
+hit. (Left out when launches are untrusted, the winners' placement alone, the fit read the players' care near
+the lines as a dislike of winning: Sony Ace players fitted alone had won < 0 for six of eight.)"""
 MIN_CLASSIFIER_STROKES = 60
 """Fewest strokes (and 5 of each class) a classifier is trained on; fewer: a smoothed constant rate."""
 TREE_SETTINGS = {"learning_rate": 0.1, "max_iter": 200, "max_leaf_nodes": 15, "min_samples_leaf": 20,
@@ -63,6 +67,7 @@ class OutcomeModel:
         outcome = shots.outcome[rows]
         landed = rows[(outcome < OUTCOME_CODES["net"]) & np.isfinite(shots.landing[rows]).all(axis=1)]
         observed = shots.observed(landed)
+        self.won_features_ = PLACEMENT_INPUTS + LAUNCH_INPUTS
         won_inputs = self._won_inputs(shots, landed, observed)
         won = shots.outcome[landed] == OUTCOME_CODES["winner"]
         rate_inputs = self._rate_inputs(shots, rows, shots.speed[rows][:, None])
@@ -73,7 +78,7 @@ class OutcomeModel:
         for fold in range(self.folds_):
             keep_landed = shots.folds[landed] != fold if self.folds_ > 1 else slice(None)
             keep = shots.folds[rows] != fold if self.folds_ > 1 else slice(None)
-            self.won_.append(_classifier(won_inputs[keep_landed], won[keep_landed], self.random_state, WON_LEARNER))
+            self.won_.append(_classifier(won_inputs[keep_landed], won[keep_landed], self.random_state))
             self.out_.append(_classifier(rate_inputs[keep], out[keep], self.random_state))
             self.net_.append(_classifier(rate_inputs[keep], net[keep], self.random_state))
         # m(σ): how often the recorded landings would fail as aims with error σ (monotone in σ)
@@ -92,7 +97,7 @@ class OutcomeModel:
     def sigma(self, shots: StrokeShots, rows: np.ndarray, speed: np.ndarray) -> np.ndarray:
         """Give the execution error σ [m] of shots at ``speed`` (n, k) at the strokes on ``rows``."""
         p_out = self._by_fold(self.out_, shots, rows, self._rate_inputs(shots, rows, speed), speed.shape)
-        return np.interp(p_out, self.failure_by_sigma_, _SIGMA_GRID)
+        return np.interp(_landed_share(p_out), self.failure_by_sigma_, _SIGMA_GRID)
 
     def predict(self, shots: StrokeShots, rows: np.ndarray, candidates: Shots) -> tuple[np.ndarray, np.ndarray]:
         """Give (won, lost), each (n, k), of the candidate shots at the strokes on ``rows``."""
@@ -102,7 +107,7 @@ class OutcomeModel:
         inside = _inside(candidates.aim_x, candidates.aim_y, sigma)
         p_net = self._by_fold(self.net_, shots, rows, self._rate_inputs(shots, rows, speed), shape)
         if candidates.net_clearance is not None and self.net_by_sigma_ is not None:
-            sigma_net = np.interp(p_net, self.net_by_sigma_, _SIGMA_GRID)
+            sigma_net = np.interp(_landed_share(p_net), self.net_by_sigma_, _SIGMA_GRID)
             over_net = ndtr(candidates.net_clearance / np.maximum(sigma_net, 1e-6))
         else:
             over_net = 1.0 - p_net
@@ -112,7 +117,8 @@ class OutcomeModel:
 
     def describe(self) -> dict:
         """Give the model's settings and the strokes it learned from, as plain data."""
-        return {"won": "gradient-boosted trees of landed balls (placement, launch, state)",
+        return {"won": "gradient-boosted trees of landed balls (" + ", ".join(self.won_features_) + ", the state, "
+                       "hitter and receiver)",
                 "lost": "Gaussian execution error at the aim, σ calibrated to the recorded out rate by state and "
                         "speed; net " + ("from the flight model's clearance, its error calibrated the same way"
                                          if self.net_by_sigma_ is not None else
@@ -121,8 +127,7 @@ class OutcomeModel:
 
     # --- inputs --------------------------------------------------------------------------
 
-    @staticmethod
-    def _won_inputs(shots: StrokeShots, rows: np.ndarray, candidates: Shots) -> np.ndarray:
+    def _won_inputs(self, shots: StrokeShots, rows: np.ndarray, candidates: Shots) -> np.ndarray:
         """Give (n·k, ·) inputs of the winner classifier: the shots' placement and launch features and the state."""
         n, k = candidates.aim_x.shape
         sign = shots.sign[rows][:, None]
@@ -130,17 +135,19 @@ class OutcomeModel:
         columns = {**shots.receiver_columns(rows), "vx": sign * v[..., 0], "vy": sign * v[..., 1],
                    "vz": v[..., 2], "bounce_x": sign * candidates.aim_x, "bounce_y": sign * candidates.aim_y}
         values = shot_features(columns, np.zeros((n, k), dtype=np.int64), shots.forehand[rows][:, None],
-                               only=OUTCOME_INPUTS)
-        placed = np.stack([np.broadcast_to(values[name], (n, k)) for name in OUTCOME_INPUTS], axis=-1)
+                               only=self.won_features_)
+        placed = np.stack([np.broadcast_to(values[name], (n, k)) for name in self.won_features_], axis=-1)
         state = np.broadcast_to(shots.states[rows][:, None, :], (n, k, shots.states.shape[1]))
-        return np.concatenate([placed, state], axis=-1).reshape(n * k, -1)
+        who = np.broadcast_to(shots.players[rows][:, None, :], (n, k, 2))
+        return np.concatenate([placed, state, who], axis=-1).reshape(n * k, -1)
 
     @staticmethod
     def _rate_inputs(shots: StrokeShots, rows: np.ndarray, speed: np.ndarray) -> np.ndarray:
         """Give (n·k, ·) inputs of the failure-rate classifiers: the state and the shot's speed."""
         n, k = speed.shape
         state = np.broadcast_to(shots.states[rows][:, None, :], (n, k, shots.states.shape[1]))
-        return np.concatenate([state, speed[..., None]], axis=-1).reshape(n * k, -1)
+        who = np.broadcast_to(shots.players[rows][:, None, :], (n, k, 2))
+        return np.concatenate([state, speed[..., None], who], axis=-1).reshape(n * k, -1)
 
     def _by_fold(self, models: list, shots: StrokeShots, rows: np.ndarray, inputs: np.ndarray,
                  shape: tuple[int, int]) -> np.ndarray:
@@ -167,45 +174,49 @@ class _Rate:
 @dataclass(frozen=True)
 class _Trees:
     model: HistGradientBoostingClassifier
+    columns: np.ndarray
+    """The input columns the trees use (those that vary in the training strokes)."""
 
     def probability(self, inputs: np.ndarray) -> np.ndarray:
         with threadpool_limits(limits=1, user_api="openmp"):
-            return self.model.predict_proba(inputs)[:, 1]
+            return self.model.predict_proba(inputs[:, self.columns])[:, 1]
 
 
-WON_LEARNER = "trees"
-
-
-@dataclass(frozen=True)
-class _Linear:
-    model: object
-
-    def probability(self, inputs: np.ndarray) -> np.ndarray:
-        return self.model.predict_proba(np.nan_to_num(inputs))[:, 1]
-
-
-def _classifier(inputs: np.ndarray, labels: np.ndarray, random_state: int, learner: str = "trees"):
+def _classifier(inputs: np.ndarray, labels: np.ndarray, random_state: int):
     """Give a fitted classifier of ``labels`` (trees, or a constant rate for too few strokes of either class)."""
     labels = np.asarray(labels, dtype=bool)
     positives = int(labels.sum())
     if len(labels) < MIN_CLASSIFIER_STROKES or positives < 5 or len(labels) - positives < 5:
         return _Rate((positives + 0.5) / (len(labels) + 1.0))
-    if learner.startswith("spline") or learner == "logistic":
-        from sklearn.linear_model import LogisticRegression
-        from sklearn.pipeline import make_pipeline
-        from sklearn.preprocessing import SplineTransformer, StandardScaler
-        steps = [StandardScaler()] + ([SplineTransformer(n_knots=4, degree=2)] if learner.startswith("spline") else [])
-        C = float(learner.split(":")[1]) if ":" in learner else 1.0
-        return _Linear(make_pipeline(*steps, LogisticRegression(C=C, max_iter=2000)).fit(np.nan_to_num(inputs), labels.astype(int)))
-    if learner.startswith("trees:"):
-        leaf = int(learner.split(":")[1])
-        trees = HistGradientBoostingClassifier(**{**TREE_SETTINGS, "min_samples_leaf": leaf, "max_leaf_nodes": 8, "l2_regularization": 1.0}, random_state=random_state)
-        with threadpool_limits(limits=1, user_api="openmp"):
-            return _Trees(trees.fit(inputs, labels.astype(int)))
-    trees = HistGradientBoostingClassifier(**TREE_SETTINGS, random_state=random_state)
+    columns = np.flatnonzero(_varies(inputs))
+    if len(columns) == 0:
+        return _Rate((positives + 0.5) / (len(labels) + 1.0))
+    # The last two inputs are the hitter's and the receiver's codes: players differ in accuracy and footwork.
+    categorical = columns >= inputs.shape[1] - 2
+    trees = HistGradientBoostingClassifier(**TREE_SETTINGS, categorical_features=categorical,
+                                           random_state=random_state)
     # One thread: on a few thousand strokes the trees' threads cost more than they save (more so on a busy machine).
     with threadpool_limits(limits=1, user_api="openmp"):
-        return _Trees(trees.fit(inputs, labels.astype(int)))
+        return _Trees(trees.fit(inputs[:, columns], labels.astype(int)), columns)
+
+
+def _varies(inputs: np.ndarray) -> np.ndarray:
+    """Give which columns hold at least two distinct finite values (the others carry nothing for the trees)."""
+    finite = np.isfinite(inputs)
+    high = np.where(finite, inputs, -np.inf).max(axis=0)
+    low = np.where(finite, inputs, np.inf).min(axis=0)
+    return finite.any(axis=0) & (high > low)
+
+
+def _landed_share(rate: np.ndarray) -> np.ndarray:
+    """Give how often landed balls, as aims, must fail for a failure rate ``rate`` among all balls.
+
+    The calibration knows the aims of the landed balls (where they came down) but not of the failed ones; a
+    failed ball was aimed near where it failed, where an aim fails about half the time. So a rate p is
+    p = p·½ + (1 − p)·m(σ): the landed aims fail at m(σ) = ½p / (1 − p).
+    """
+    rate = np.clip(rate, 0.0, 0.999)
+    return 0.5 * rate / (1.0 - rate)
 
 
 def _inside(x: np.ndarray, y: np.ndarray, sigma: np.ndarray) -> np.ndarray:

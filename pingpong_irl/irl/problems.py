@@ -34,6 +34,7 @@ class PlayersProblem:
     importance: np.ndarray
     expert_groups: np.ndarray
     baseline_groups: np.ndarray
+    names: tuple[str, ...] = ()
 
     ess_meaning = "baseline windows under one partition function"
 
@@ -70,7 +71,7 @@ class PlayersProblem:
         e, b = resample_groups([self.expert_groups, self.baseline_groups], rng)
         weights = self.importance[b] / self.importance[b].sum()
         return PlayersProblem(self.expert[e], self.baseline[b], weights, self.expert_groups[e],
-                              self.baseline_groups[b])
+                              self.baseline_groups[b], self.names)
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,7 @@ class ChoiceProblem:
     options: np.ndarray
     options_log_weight: np.ndarray
     groups: np.ndarray
+    names: tuple[str, ...] = ()
 
     ess_meaning = "options per expert stroke, on average"
 
@@ -120,7 +122,7 @@ class ChoiceProblem:
     def resample(self, rng) -> ChoiceProblem:
         (rows,) = resample_groups([self.groups], rng)
         return ChoiceProblem(self.chosen[rows], self.chosen_log_weight[rows], self.options[rows],
-                             self.options_log_weight[rows], self.groups[rows])
+                             self.options_log_weight[rows], self.groups[rows], self.names)
 
 
 def _softmax(values: np.ndarray, log_weight: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

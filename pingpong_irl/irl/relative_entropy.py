@@ -6,8 +6,13 @@ feature. Its dual, maximised here with L-BFGS-B on θ = θ⁺ − θ⁻ (θ± �
     g(θ) = L(θ) − Σᵢ εᵢ|θᵢ|,
 
 with L the objective of the baseline (:mod:`.problems`) over standardised window features
-and εᵢ = rangeᵢ √(ln(2/δ) / 2n) from Hoeffding's inequality (n expert strokes, confidence
-1 − δ per feature), or given as ``epsilon`` (standard deviations).
+and εᵢ a tolerance per feature. ``epsilon="auto"`` (the default) takes Hoeffding's bound
+rangeᵢ √(ln(2/δ) / 2n) (n expert strokes, confidence 1 − δ) for the style features and none
+for ``won`` and ``lost``: winning and not failing are the game's own objective, every player
+pursues them, and a tolerance on them made the style features absorb that pursuit (on
+simulated players against a skilled opponent the median cosine rose from 0.84 to 0.94,
+``docs/rewards.md``). ``"hoeffding"`` applies the bound to every feature; numbers are
+tolerances in standard deviations.
 
 * ``alternatives="sampled"`` (default) or a :class:`~.sampler.ShotSampler`: Q is a uniform
   policy at the experts' own states, and L the conditional log-likelihood of each recorded
@@ -42,17 +47,21 @@ from .sampler import ShotSampler, check_sampler
 from .shots import serves
 
 
+OUTCOME_FEATURES = ("won", "lost")
+"""Features ``epsilon="auto"`` gives no tolerance: the game's own objective (see the module docstring)."""
+
+
 def _alternatives_rule(value) -> str | None:
     return None if value == "players" or value == "sampled" or isinstance(value, ShotSampler) else \
         "'sampled', 'players' or a ShotSampler"
 
 
 def _epsilon_rule(value) -> str | None:
-    if value is None:
+    if isinstance(value, str) and value in ("auto", "hoeffding"):
         return None
     given = np.asarray(value, dtype=float) if not isinstance(value, (str, bool)) else np.array([np.nan])
     return None if given.ndim <= 1 and np.all(np.isfinite(given)) and np.all(given >= 0) else \
-        "None, or non-negative tolerances (one number or one per feature)"
+        "'auto', 'hoeffding', or non-negative tolerances in std (one number or one per feature)"
 
 
 class RelativeEntropyIRL(IRLEstimator):
@@ -66,7 +75,7 @@ class RelativeEntropyIRL(IRLEstimator):
         "bootstrap": ("int", 0, None), "n_jobs": ("int or None", None, None),
     }
 
-    def __init__(self, *, horizon: int = 3, features=None, alternatives="sampled", epsilon=None, delta: float = 0.05,
+    def __init__(self, *, horizon: int = 3, features=None, alternatives="sampled", epsilon="auto", delta: float = 0.05,
                  max_iter: int = 1000, standardise: bool = True, bootstrap: int = 0, n_jobs=None, random_state=None):
         self.horizon = horizon
         self.features = features
@@ -111,10 +120,10 @@ class RelativeEntropyIRL(IRLEstimator):
             samples = scale.transform(select_columns(baseline, keep))
             if self._sampled:
                 mask = np.ones(baseline.shape[:2], dtype=bool) if valid is None else np.asarray(valid, dtype=bool)
-                problem = _single_choice_problem(observed, samples, mask, groups)
+                problem = _single_choice_problem(observed, samples, mask, groups, scale.names)
             else:
                 problem = PlayersProblem(observed, samples, _importance(importance_weights, len(baseline)), groups,
-                                         len(expert) + np.arange(len(baseline)))
+                                         len(expert) + np.arange(len(baseline)), tuple(scale.names))
                 warn_if_indistinguishable(problem.expert, problem.baseline)
             return problem, scale, {"n_windows": len(expert), "n_baseline": int(np.prod(baseline.shape[:-1]))}
 
@@ -178,7 +187,7 @@ class RelativeEntropyIRL(IRLEstimator):
             problem = PlayersProblem(scale.transform(windows[data.expert_rows]),
                                      scale.transform(windows[data.baseline_rows]),
                                      _importance(None, len(data.baseline_rows)), data.rally[data.expert_rows],
-                                     data.rally[data.baseline_rows])
+                                     data.rally[data.baseline_rows], tuple(scale.names))
             warn_if_indistinguishable(problem.expert, problem.baseline)
             self.sampler_ = None
             return problem, scale, {**info, "n_baseline": len(data.baseline_rows)}
@@ -201,7 +210,7 @@ class RelativeEntropyIRL(IRLEstimator):
                            f"landing or a failure); expected at least two.")
         problem = _choice_problem(scale.transform(sets.chosen), sets.chosen_log_weight,
                                   scale.transform(sets.options), sets.options_log_weight,
-                                  data.rally[sets.rows])
+                                  data.rally[sets.rows], names)
         self.sampler_ = sampler
         return problem, scale, {"n_windows": len(sets.rows), "n_baseline": int(np.isfinite(
             sets.options_log_weight).sum()), "alternatives": {**sampler.describe(), **sets.info},
@@ -250,12 +259,15 @@ class RelativeEntropyIRL(IRLEstimator):
         return theta, diagnostics
 
     def _epsilon(self, problem, d: int) -> np.ndarray:
-        if self.epsilon is not None:
-            given = np.asarray(self.epsilon, dtype=float)
-            if given.size not in (1, d):
-                raise FitError(f"epsilon: expected one number or one per fitted feature ({d}), got {given.size}.")
-            return np.broadcast_to(given, (d,)).copy()
-        return hoeffding_epsilon(problem.value_range(), problem.n_observed, float(self.delta))
+        if isinstance(self.epsilon, str):
+            bound = hoeffding_epsilon(problem.value_range(), problem.n_observed, float(self.delta))
+            if self.epsilon == "auto":
+                bound[np.isin(np.asarray(problem.names, dtype=object), OUTCOME_FEATURES)] = 0.0
+            return bound
+        given = np.asarray(self.epsilon, dtype=float)
+        if given.size not in (1, d):
+            raise FitError(f"epsilon: expected one number or one per fitted feature ({d}), got {given.size}.")
+        return np.broadcast_to(given, (d,)).copy()
 
 
 def hoeffding_epsilon(value_range: np.ndarray, n: int, delta: float) -> np.ndarray:
@@ -263,20 +275,20 @@ def hoeffding_epsilon(value_range: np.ndarray, n: int, delta: float) -> np.ndarr
     return np.asarray(value_range, dtype=float) * np.sqrt(np.log(2.0 / delta) / (2.0 * n))
 
 
-def _choice_problem(chosen, chosen_log_weight, options, options_log_weight, groups) -> ChoiceProblem:
+def _choice_problem(chosen, chosen_log_weight, options, options_log_weight, groups, names=()) -> ChoiceProblem:
     """Give the choice problem with absent members' features set to 0 (their weight is −inf)."""
     chosen = np.where(np.isfinite(chosen_log_weight)[..., None], np.nan_to_num(chosen), 0.0)
     options = np.where(np.isfinite(options_log_weight)[..., None], np.nan_to_num(options), 0.0)
     return ChoiceProblem(np.ascontiguousarray(chosen), chosen_log_weight, np.ascontiguousarray(options),
-                         options_log_weight, np.asarray(groups))
+                         options_log_weight, np.asarray(groups), tuple(names))
 
 
-def _single_choice_problem(observed, alternatives, valid, groups) -> ChoiceProblem:
+def _single_choice_problem(observed, alternatives, valid, groups, names=()) -> ChoiceProblem:
     """Give the classic conditional problem: each observed window one candidate of its own set."""
     n = len(observed)
     options = np.concatenate([observed[:, None, :], alternatives], axis=1)
     weight = np.concatenate([np.zeros((n, 1)), np.where(valid, 0.0, -np.inf)], axis=1)
-    return _choice_problem(observed[:, None, :], np.zeros((n, 1)), options, weight, groups)
+    return _choice_problem(observed[:, None, :], np.zeros((n, 1)), options, weight, groups, names)
 
 
 def _importance(weights, m: int) -> np.ndarray:

@@ -24,7 +24,7 @@ from .choice_sets import ChoiceSets, build_choice_sets
 from .continuation import Continuation
 from .outcomes import OutcomeModel
 from .states import StateScale, stroke_states
-from .shots import ELEVATION_METHODS, FLIGHT_MODEL_TOLERANCE, TOPSPIN_LIMITS, ShotProposal, StrokeShots
+from .shots import ELEVATION_METHODS, FLIGHT_MODEL_TOLERANCE, TOPSPIN_LIMITS, ShotProposal, StrokeShots, player_codes
 
 __all__ = ["ShotSampler", "landing_error"]
 
@@ -72,9 +72,10 @@ class ShotSampler(BaseEstimator):
         self.state_scale_ = StateScale.of(states.values.to_numpy(dtype=float)[rows], states.columns)
         self.state_columns_ = states.columns
         self.trusted_launch_ = trusted and elevation == "ballistic"
+        self.player_codes_ = player_codes(strokes)
         shots = self.shots_of(strokes)
         self.proposal_ = ShotProposal(elevation, self.speed_range, self.elevation_range,
-                                      random_state=random_state).fit(shots, rows)
+                                      random_state=random_state).fit(shots, rows, continuation_rows)
         if self.elevation == "auto" and elevation == "uniform" and compared:
             warnings.warn(f"RE: the flight model lands the recorded launches a median {error:.2f} m from their "
                           f"recorded bounces (above {FLIGHT_MODEL_TOLERANCE} m), so launches are not trusted: the "
@@ -96,7 +97,7 @@ class ShotSampler(BaseEstimator):
     def shots_of(self, strokes: pd.DataFrame) -> StrokeShots:
         """Give ``strokes`` as shots under the fitted state scale and launch trust."""
         return StrokeShots.of(strokes, None, self.n_folds, self.trusted_launch_, state_scale=self.state_scale_,
-                              state_columns=self.state_columns_)
+                              state_columns=self.state_columns_, player_codes=self.player_codes_)
 
     def choice_sets(self, strokes: pd.DataFrame, rows: np.ndarray, names, rng: np.random.Generator) -> ChoiceSets:
         """Give the choice sets (raw window features) of the strokes on ``rows``."""

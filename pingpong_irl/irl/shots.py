@@ -76,12 +76,15 @@ class StrokeShots:
     folds: np.ndarray
     """Cross-fitting fold of each stroke (by rally)."""
     forehand: np.ndarray
+    players: np.ndarray
+    """(n, 2) codes of the hitter and the receiver (NaN for a player the fit did not see)."""
     has_launch: bool
     trusted_launch: bool
 
     @classmethod
     def of(cls, strokes: pd.DataFrame, rows: np.ndarray | None, n_folds: int, trusted_launch: bool, *,
-           state_scale: StateScale | None = None, state_columns: tuple[str, ...] | None = None) -> StrokeShots:
+           state_scale: StateScale | None = None, state_columns: tuple[str, ...] | None = None,
+           player_codes: dict[str, int] | None = None) -> StrokeShots:
         """Give the strokes as shots; states are standardised by ``state_scale`` (default: on ``rows``)."""
         col = {c: strokes[c].to_numpy(dtype=float, na_value=np.nan) if c in strokes.columns
                else np.full(len(strokes), np.nan) for c in ("hit_x", "hit_y", "hit_z", "vx", "vy", "vz",
@@ -108,7 +111,7 @@ class StrokeShots:
             else state_scale
         folds = rally_codes(strokes) % max(int(n_folds), 1)
         return cls(strokes, sign, hit, velocity, landing, outcome, scale.transform(values), columns, folds,
-                   receiver_forehand(strokes), has_launch, trusted_launch)
+                   receiver_forehand(strokes), _player_codes(strokes, player_codes), has_launch, trusted_launch)
 
     @property
     def speed(self) -> np.ndarray:
@@ -153,8 +156,11 @@ class ShotProposal:
     elevation_range: tuple[float, float] | None
     random_state: int = 0
 
-    def fit(self, shots: StrokeShots, rows: np.ndarray) -> ShotProposal:
-        """Learn the speed and elevation ranges from the strokes on ``rows``; give self."""
+    def fit(self, shots: StrokeShots, rows: np.ndarray, own_rows: np.ndarray | None = None) -> ShotProposal:
+        """Learn the speed and elevation ranges from the strokes on ``rows``; give self.
+
+        The fastest shot by state is learned from ``own_rows`` (the fitted players' own strokes) when given.
+        """
         if self.elevation not in ("ballistic", "uniform"):
             raise FitError(f"elevation: expected 'ballistic' or 'uniform', got {self.elevation!r}.")
         self.has_launch_ = shots.has_launch
@@ -170,11 +176,12 @@ class ShotProposal:
         self.speed_range_ = (float(low), float(high))
         self.elevation_range_ = tuple(float(x) for x in (np.percentile(elevation[ok], PROPOSAL_PERCENTILES)
                                                           if self.elevation_range is None else self.elevation_range))
-        if self.speed_range is None and ok.sum() >= 50:
+        top_rows = rows[ok] if own_rows is None else np.asarray(own_rows)[np.isfinite(shots.speed[own_rows])]
+        if self.speed_range is None and len(top_rows) >= 50:
             with threadpool_limits(limits=1, user_api="openmp"):
                 self.top_speed_ = HistGradientBoostingRegressor(
                     loss="quantile", quantile=TOP_SPEED_QUANTILE, max_iter=100, learning_rate=0.1, max_leaf_nodes=15,
-                    random_state=self.random_state).fit(shots.states[rows][ok], speed[ok])
+                    random_state=self.random_state).fit(shots.states[top_rows], shots.speed[top_rows])
         return self
 
     def top_speed(self, shots: StrokeShots, rows: np.ndarray) -> np.ndarray:
@@ -232,6 +239,18 @@ class ShotProposal:
             if self.elevation == "uniform":
                 out["elevation_range"] = list(self.elevation_range_)
         return out
+
+
+def player_codes(strokes: pd.DataFrame) -> dict[str, int]:
+    """Give a code per player who hits or receives in ``strokes`` (sorted ids, so a table's order does not matter)."""
+    ids = sorted(set(strokes["hitter"].astype(str)) | set(strokes["receiver"].astype(str)))
+    return {player: code for code, player in enumerate(ids)}
+
+
+def _player_codes(strokes: pd.DataFrame, codes: dict[str, int] | None) -> np.ndarray:
+    codes = player_codes(strokes) if codes is None else codes
+    return np.column_stack([strokes[c].astype(str).map(codes).to_numpy(dtype=float, na_value=np.nan)
+                            for c in ("hitter", "receiver")])
 
 
 def serves(strokes: pd.DataFrame) -> np.ndarray:

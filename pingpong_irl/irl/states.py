@@ -24,11 +24,15 @@ STATE_COLUMNS: tuple[str, ...] = (
     "hit_x", "hit_y", "hit_z",
     "in_speed", "in_angle_lateral", "in_angle_elevation", "in_bounce_x", "in_bounce_y",
     "hitter_x", "hitter_y", "receiver_x", "receiver_y", "receiver_vx", "receiver_vy",
+    "stretch", "moved",
     "serve",
 )
 """Every state column, in order. ``in_*`` describe the incoming ball in the hitter's frame:
 speed [m/s], lateral angle [rad] from the −x direction (positive toward +y of the hitter's
-frame), elevation [rad] at the opponent's hit, and its bounce on the hitter's half [m]."""
+frame), elevation [rad] at the opponent's hit, and its bounce on the hitter's half [m].
+``stretch`` is how far [m] the ball is from the hitter's body sideways at the hit, ``moved``
+how far [m] the hitter moved sideways since its own previous stroke of the rally: a stretched
+or hurried hitter plays worse shots."""
 
 INCOMING_COLUMNS = ("in_speed", "in_angle_lateral", "in_angle_elevation", "in_bounce_x", "in_bounce_y")
 _OPTIONAL = ("hitter_x", "hitter_y", "receiver_x", "receiver_y", "receiver_vx", "receiver_vy")
@@ -148,6 +152,11 @@ def stroke_states(strokes: pd.DataFrame) -> StrokeStates:
         missing = int((~np.isfinite(raw)).sum())
         if missing:
             notes.append(f"{name}: missing for {missing} of {n} strokes (taken at the mean in distances)")
+    if "hitter_y" in values:
+        body = strokes["hitter_y"].to_numpy(dtype=float, na_value=np.nan)
+        values["stretch"] = np.abs(col["hit_y"] - body)
+        own_previous = rally_offset_rows(strokes, (-2,))[:, 0]
+        values["moved"] = np.where(own_previous >= 0, np.abs(body - body[np.maximum(own_previous, 0)]), np.nan)
     values["serve"] = serve.astype(float)
 
     orphans = int((~serve & ~has_previous).sum())
