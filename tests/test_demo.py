@@ -42,7 +42,7 @@ def test_the_demo_writes_its_outputs_and_a_summary(tmp_path, capsys):
     assert {p.name for p in out.iterdir()} == {"strokes.parquet", "strokes.truth.json", "summary.json",
                                                "summary.txt"}
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary["methods"]) == {"re", "re_boosted", "mms", "mmg"}
+    assert set(summary["methods"]) == {"re", "mms", "mmg"}
     assert set(summary["horizons"]) == {"expert_1", "naive_1"}
     for found in summary["horizons"].values():  # every pick comes with its intervals and a verdict
         assert len(found["difference_interval_95"]) == 2

@@ -39,9 +39,11 @@ def test_infer_writes_the_documented_json(tmp_path, strokes_file, capsys):
     assert "RE horizon 2" in printed and "largest weights" in printed
     assert result["diagnostics"]["serves_left_out"] > 0
     assert main(["infer", str(strokes_file), "--method", "re", "--horizon", "1", "--experts", "expert",
-                 "--include-serves", "--outcome-model", "boosting", "--quiet", "--force", "--json", str(out)]) == 0
+                 "--include-serves", "--latent-aims", "0", "--n-alternatives", "8", "--quiet", "--force",
+                 "--json", str(out)]) == 0
     diagnostics = json.loads(out.read_text())["diagnostics"]
-    assert diagnostics["serves_left_out"] == 0 and "outcome" in json.dumps(diagnostics["alternatives"])
+    assert diagnostics["serves_left_out"] == 0
+    assert diagnostics["alternatives"]["latent_aims"] == 0 and diagnostics["alternatives"]["n_alternatives"] == 8
 
 
 def test_per_player_fits_and_bootstrap_intervals(tmp_path, strokes_file):

@@ -19,9 +19,10 @@ from pingpong_irl import (
     window_members,
 )
 from pingpong_irl.errors import FitError
+from pingpong_irl.irl import ShotSampler
 from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
 
-FAST_RE = dict(n_alternatives=8, random_state=0)
+FAST_RE = dict(alternatives=ShotSampler(n_alternatives=8), random_state=0)
 ESTIMATORS = {
     "mmg": lambda **kw: MaxMarginGameIRL(**kw),
     "mms": lambda **kw: MaxMarginStateIRL(**kw),
@@ -247,7 +248,8 @@ def test_held_out_log_likelihood_beats_a_reward_that_knows_nothing(toy):
     est = RelativeEntropyIRL(horizon=1, features=TOY_FEATURES, **FAST_RE).fit(toy.strokes, "expert")
     held_out = boltzmann_toy(300, random_state=99).strokes
     ll = est.log_likelihood(held_out)
-    assert ll > -np.log(9) + 0.1  # a flat reward gives every one of the 9 candidates 1/9
+    flat = est.log_likelihood(held_out, weights={name: 0.0 for name in TOY_FEATURES})  # the same choice sets
+    assert ll > flat + 0.1
     per_stroke = est.log_likelihood(held_out, per_stroke=True)
     shots = ((held_out["hitter"] == "expert") & (held_out["stroke_index"] > 0)).sum()  # serves are not scored
     assert len(per_stroke) == shots == 225 and per_stroke.mean() == pytest.approx(ll)
@@ -258,7 +260,7 @@ def test_held_out_log_likelihood_beats_a_reward_that_knows_nothing(toy):
 
 def test_log_likelihood_is_refused_where_the_method_defines_none(toy):
     est = _fit("re_players", toy.strokes)
-    with pytest.raises(FitError, match="alternatives='sampled'"):
+    with pytest.raises(FitError, match="sampled alternatives"):
         est.log_likelihood(toy.strokes)
 
 
@@ -267,8 +269,8 @@ def test_a_greedy_player_is_not_made_to_look_far_sighted():
     # regressed over every player's (the random novice's among them), H = 2 looked 0.23 nats
     # per shot better; regressed over its own strokes, 0.14 nats worse.
     train, held = boltzmann_toy(1500, random_state=5).strokes, boltzmann_toy(800, random_state=6).strokes
-    ll = {h: RelativeEntropyIRL(horizon=h, features=TOY_FEATURES, n_alternatives=16, random_state=0)
-          .fit(train, "expert").log_likelihood(held, per_stroke=True, random_state=1) for h in (1, 2)}
+    ll = {h: RelativeEntropyIRL(horizon=h, features=TOY_FEATURES, alternatives=ShotSampler(n_alternatives=16),
+                                random_state=0).fit(train, "expert").log_likelihood(held, per_stroke=True, random_state=1) for h in (1, 2)}
     assert ll[1].index.equals(ll[2].index)  # the same shots scored at every horizon
     assert ll[2].mean() < ll[1].mean() + 0.02
 

@@ -147,7 +147,7 @@ def test_re_sampled_with_zero_epsilon_is_the_conditional_logit_maximum():
     assert re.weights_.iloc[0] == pytest.approx(math.log(3.0), abs=1e-5)
     expected = 0.75 * math.log(0.75) + 0.25 * math.log(0.25)
     assert re.diagnostics_["log_likelihood"] == pytest.approx(expected, abs=1e-8)
-    assert re.diagnostics_["dual_value"] == pytest.approx(expected + math.log(2.0), abs=1e-8)
+    assert re.diagnostics_["dual_value"] == pytest.approx(expected, abs=1e-8)  # no tolerance to subtract
 
 
 def test_re_sampled_leaves_out_unusable_alternatives():

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from pingpong_irl import FitWarning, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, reward_cosine
+from pingpong_irl.irl import ShotSampler
 from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
 
 SCENARIO = {"cell_long_bh": 0.45, "cell_long_mid": 0.15, "cell_short_fh": -0.35, "cell_short_mid": -0.25,
@@ -77,13 +78,13 @@ def test_recovery_improves_with_more_strokes():
 @pytest.mark.slow
 def test_the_ballistic_proposal_recovers_physically_consistent_shots():
     toy = boltzmann_toy(2000, weights=SCENARIO, flight="ballistic", random_state=13)
-    est = RelativeEntropyIRL(horizon=1, features=TOY_FEATURES, elevation="ballistic", random_state=0)
+    est = RelativeEntropyIRL(horizon=1, features=TOY_FEATURES, alternatives=ShotSampler(elevation="ballistic"), random_state=0)
     assert _cosine(toy, est.fit(toy.strokes, "expert")) >= 0.85
 
 
 def test_recovery_at_a_longer_horizon_keeps_the_direction(scenario):
     # A greedy expert fitted with H = 2: the later window strokes are its other greedy choices.
-    est = RelativeEntropyIRL(horizon=2, features=TOY_FEATURES, n_alternatives=16, random_state=0)
+    est = RelativeEntropyIRL(horizon=2, features=TOY_FEATURES, alternatives=ShotSampler(n_alternatives=16), random_state=0)
     assert _cosine(scenario, est.fit(scenario.strokes, "expert")) >= 0.8
     assert np.isfinite(est.diagnostics_["log_likelihood"])
 
@@ -136,7 +137,7 @@ def test_re_sampled_recovers_a_simulated_players_reward(simulated):
     truth = simulated.truth["players"]["attacker"]["weights"]
     strokes = simulated.strokes
     assert (strokes["hitter"] == "attacker").sum() <= 2000
-    est = RelativeEntropyIRL(horizon=1, elevation="ballistic", random_state=0).fit(strokes, "attacker")
+    est = RelativeEntropyIRL(horizon=1, alternatives=ShotSampler(elevation="ballistic"), random_state=0).fit(strokes, "attacker")
     assert est.diagnostics_["alternatives"]["flight_model_check"]["median_landing_error_m"] < 0.01
     assert reward_cosine(truth, est.raw_weights_, est.feature_scale_["std"]) >= 0.9
     default = RelativeEntropyIRL(horizon=1, random_state=0).fit(strokes, "attacker")

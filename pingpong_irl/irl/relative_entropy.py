@@ -38,14 +38,12 @@ from ..errors import FitError, FitWarning
 from ..features import compute_features
 from ..parameters import check_parameters
 from ..strokes import validate_strokes
-from ..windows import window_means, window_members
 from .base import IRLEstimator, warn_if_indistinguishable
-from .scaling import select_columns
 from .data import StrokeData, as_window_matrix, player_list
 from .problems import ChoiceProblem, PlayersProblem
 from .sampler import ShotSampler, check_sampler
+from .scaling import select_columns
 from .shots import serves
-
 
 OUTCOME_FEATURES = ("won", "lost")
 """Features ``epsilon="auto"`` gives no tolerance: the game's own objective (see the module docstring)."""
@@ -130,7 +128,8 @@ class RelativeEntropyIRL(IRLEstimator):
         self._fit_arrays(build)
         return self
 
-    def log_likelihood(self, strokes: pd.DataFrame, players=None, per_stroke: bool = False, random_state=None):
+    def log_likelihood(self, strokes: pd.DataFrame, players=None, per_stroke: bool = False, random_state=None,
+                       weights=None):
         """Give the mean conditional log-likelihood [nats per stroke] of ``players``' recorded strokes.
 
         Each stroke's choice set is drawn afresh at its state by the fitted sampler (its
@@ -138,7 +137,10 @@ class RelativeEntropyIRL(IRLEstimator):
         ``players`` default to the fitted experts. With ``per_stroke`` a Series by stroke
         is given instead. The same ``random_state`` (default: the estimator's) draws the
         same alternatives and aims for the same strokes, so fits with different horizons
-        compare stroke by stroke.
+        compare stroke by stroke. ``weights`` (raw units, by feature; default the fitted
+        ones) scores another reward on the same choice sets. The value is a log density of
+        where each ball came down (latent aims) or of a failure, so it compares rewards and
+        horizons on the same strokes, not across datasets.
         """
         check_is_fitted(self, "weights_")
         if getattr(self, "sampler_", None) is None:
@@ -165,7 +167,8 @@ class RelativeEntropyIRL(IRLEstimator):
         # to 1 on every candidate, so centring the cells shifts every score of a set alike).
         problem = _choice_problem(sets.chosen, sets.chosen_log_weight, sets.options, sets.options_log_weight,
                                   sets.rows)
-        ll = problem.per_set(self.raw_weights_.reindex(names).to_numpy())
+        raw = self.raw_weights_ if weights is None else pd.Series(weights, dtype=float)
+        ll = problem.per_set(raw.reindex(names, fill_value=0.0).to_numpy())
         if per_stroke:
             return pd.Series(ll, index=strokes.index[sets.rows], name="log_likelihood")
         return float(ll.mean())

@@ -23,8 +23,8 @@ from ..parameters import check_parameters
 from .choice_sets import ChoiceSets, build_choice_sets
 from .continuation import Continuation
 from .outcomes import OutcomeModel
-from .states import StateScale, stroke_states
 from .shots import ELEVATION_METHODS, FLIGHT_MODEL_TOLERANCE, TOPSPIN_LIMITS, ShotProposal, StrokeShots, player_codes
+from .states import StateScale, stroke_states
 
 __all__ = ["ShotSampler", "landing_error"]
 

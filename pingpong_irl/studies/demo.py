@@ -5,9 +5,9 @@ data: two skilled players who plan three shots ahead, five naive ones, one skill
 opponent, a random player), then asks the questions the
 toolkit is for and checks every answer against the simulation's truth:
 
-* what each expert tries to achieve: RE with sampled alternatives and boosted outcomes
+* what each expert tries to achieve: RE with sampled alternatives
   per expert at its horizon, and the expert-versus-naive rewards of MMG, MMS and RE (k-NN
-  and boosted outcomes), for horizons 1–3, each compared with the true reward (cosine of
+  ), for horizons 1–3, each compared with the true reward (cosine of
   standardised, cell-centred weights);
 * how far ahead each player plans: held-out log-likelihood of its shots (RE sampled with
   the default k-NN outcomes, fitted on half the rallies, scored on the other half) for H = 1, 2, 3, with the
@@ -37,12 +37,11 @@ SCENARIO = "paper"
 HORIZONS = (1, 2, 3)
 HORIZON_RESAMPLES = 1000
 """Rally-bootstrap resamples of the held-out log-likelihood differences between horizons."""
-METHODS = {"re": ("re", {}), "re_boosted": ("re", {"outcome_model": "boosting"}), "mms": ("mms", {}),
+METHODS = {"re": ("re", {}), "mms": ("mms", {}),
            "mmg": ("mmg", {})}
 """Rows of the method table: name → (method, parameters)."""
-REWARD_MODEL = {"outcome_model": "boosting"}
-"""How the experts' own rewards are fitted: RE with boosted outcomes, the better reward estimator at a known horizon
-(the horizon study keeps the default k-NN outcomes; see :mod:`pingpong_irl.irl.outcomes`)."""
+REWARD_MODEL: dict = {}
+"""Parameters of the RE fits of the experts' own rewards (the defaults)."""
 
 
 def run_demo(out_dir: str | Path, *, seed: int | None = None, force: bool = False, progress: bool = True,
@@ -80,7 +79,7 @@ def run_demo(out_dir: str | Path, *, seed: int | None = None, force: bool = Fals
 
 
 def _expert_rewards(strokes: pd.DataFrame, experts: list[str], players: dict) -> dict:
-    """Fit RE (sampled alternatives, boosted outcomes) on each expert alone at its true horizon; compare with truth."""
+    """Fit RE (sampled alternatives) on each expert alone at its true horizon; compare with truth."""
     found = {}
     for expert in experts:
         horizon = int(players[expert]["horizon"])
@@ -163,7 +162,7 @@ def _format(summary: dict, out: Path) -> str:
     sim = summary["simulation"]
     lines = [f"pingpong-irl demo — {summary['scenario']}: {sim['strokes']} strokes in {sim['rallies']} rallies "
              f"(mean rally {sim['mean_rally_length']:.1f} strokes) -> {out}", ""]
-    lines.append("What each expert tries to achieve (RE, sampled alternatives, boosted outcomes, at its horizon):")
+    lines.append("What each expert tries to achieve (RE, sampled alternatives, at its horizon):")
     for expert, found in summary["expert_rewards"].items():
         weights = ", ".join(f"{k} {v:+.2f}" for k, v in found["top_weights_per_std"].items())
         lines.append(f"  {expert}: cosine to the true reward {found['cosine_to_truth']:.2f}; strongest: {weights}")
@@ -176,7 +175,7 @@ def _format(summary: dict, out: Path) -> str:
               "is above zero). A diagnostic, not a verdict: on the built-in scenario the simulator's own planner "
               "scores",
               "the experts' shots only ~0.05 nats better at H = 3 than a refitted one-shot model, so larger leads",
-              "come from the estimator's continuation model (with boosted outcomes H = 1 wins for the experts):"]
+              "come from the estimator's continuation model:"]
     right = clear = 0
     for player, found in summary["horizons"].items():
         ll = found["held_out_log_likelihood"]
