@@ -270,7 +270,9 @@ def test_a_greedy_player_is_not_made_to_look_far_sighted():
     # per shot better; regressed over its own strokes, 0.14 nats worse.
     train, held = boltzmann_toy(1500, random_state=5).strokes, boltzmann_toy(800, random_state=6).strokes
     ll = {h: RelativeEntropyIRL(horizon=h, features=TOY_FEATURES, alternatives=ShotSampler(n_alternatives=16),
-                                random_state=0).fit(train, "expert").log_likelihood(held, per_stroke=True, random_state=1) for h in (1, 2)}
+                                random_state=0).fit(train, "expert").log_likelihood(held, per_stroke=True,
+                                                                                    random_state=1)
+          for h in (1, 2)}
     assert ll[1].index.equals(ll[2].index)  # the same shots scored at every horizon
     assert ll[2].mean() < ll[1].mean() + 0.02
 

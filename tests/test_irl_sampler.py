@@ -81,7 +81,8 @@ def test_truncated_normal_draws_stay_inside_and_their_density_integrates_to_one(
     # The draws follow that density: their mean is the truncated normal's (scipy's formula).
     from scipy.stats import truncnorm
 
-    expected = [truncnorm.mean((0 - m) / s, (HALF_LENGTH - m) / s, loc=m, scale=s) for m, s in zip(mean, std, strict=True)]
+    expected = [truncnorm.mean((0 - m) / s, (HALF_LENGTH - m) / s, loc=m, scale=s)
+                for m, s in zip(mean, std, strict=True)]
     assert x.mean(axis=1) == pytest.approx(expected, abs=0.01)
     assert np.isneginf(_normal_log_density(np.array([[-0.1], [2.0]]), mean, std, 0.0, HALF_LENGTH)).all()
 
