@@ -13,7 +13,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "pingpong_irl"
 
 LAYERS = (
     ("errors",),  # shared by every layer: the exceptions,
-    ("_version", "fileio", "scenarios"),  # the version, safe outputs, the built-in scenarios (data)
+    ("_version", "fileio", "scenarios", "parameters"),  # the version, safe outputs, the built-in scenarios (data),
+    # the declarative parameter checks
     ("table",),
     ("strokes",),
     ("features", "windows"),
@@ -31,11 +32,7 @@ a sibling on its own layer (``sim`` and ``loaders``, ``features`` and ``windows`
 have their place already."""
 
 MAX_LINES = 420
-KNOWN_LONG = {
-    # The RE estimator: both variants (sampled alternatives, players' windows), the dual and held-out
-    # scoring in one module, 461 lines. The only module allowed over the limit.
-    "irl/relative_entropy.py",
-}
+KNOWN_LONG: set[str] = set()  # no module is allowed over the limit
 
 WINDOWS_MAY_IMPORT = {"__future__", "numpy", "pandas", "pingpong_irl.errors", "pingpong_irl.strokes"}
 """Windows are a feature-level concept: nothing heavier than numpy and pandas (no solver, no simulator)."""
