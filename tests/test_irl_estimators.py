@@ -18,15 +18,18 @@ from pingpong_irl import (
     window_means,
     window_members,
 )
-from pingpong_irl.errors import FitError
+from pingpong_irl.errors import FitError, ParameterError
 from pingpong_irl.irl import ShotSampler
 from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
 
 FAST_RE = dict(alternatives=ShotSampler(n_alternatives=8), random_state=0)
+FAST_SAMPLED = dict(alternatives=ShotSampler(n_alternatives=6, n_aims=4), random_state=0)
 ESTIMATORS = {
-    "mmg": lambda **kw: MaxMarginGameIRL(**kw),
-    "mms": lambda **kw: MaxMarginStateIRL(**kw),
-    "mms_soft": lambda **kw: MaxMarginStateIRL(variant="soft", **kw),
+    "mmg": lambda **kw: MaxMarginGameIRL(alternatives="players", **kw),
+    "mms": lambda **kw: MaxMarginStateIRL(alternatives="players", variant="source", **kw),
+    "mms_soft": lambda **kw: MaxMarginStateIRL(alternatives="players", variant="soft", **kw),
+    "mmg_sampled": lambda **kw: MaxMarginGameIRL(**FAST_SAMPLED, **kw),
+    "mms_sampled": lambda **kw: MaxMarginStateIRL(**FAST_SAMPLED, **kw),
     "re_sampled": lambda **kw: RelativeEntropyIRL(**FAST_RE, **kw),
     "re_players": lambda **kw: RelativeEntropyIRL(alternatives="players", **kw),
 }
@@ -62,7 +65,7 @@ def test_parameters_round_trip_through_get_params_set_params_and_clone(name):
 def test_init_stores_parameters_untouched_and_fit_checks_them(toy):
     est = MaxMarginStateIRL(variant="nonsense", k_neighbors=-1)
     assert est.variant == "nonsense" and est.k_neighbors == -1
-    with pytest.raises(FitError, match="variant"):
+    with pytest.raises(ParameterError, match="variant"):
         est.fit(toy.strokes, "expert")
 
 

@@ -6,12 +6,17 @@ the expected values below follow from the formulas alone.
 
 import math
 import warnings
+from functools import partial
 
 import numpy as np
 import pytest
 
 from pingpong_irl.errors import FitError
 from pingpong_irl.irl import FitWarning, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, hoeffding_epsilon
+
+SOURCE_MMS = partial(MaxMarginStateIRL, alternatives="players", variant="source")
+SOFT_MMS = partial(MaxMarginStateIRL, alternatives="players", variant="soft")
+PLAYERS_MMG = partial(MaxMarginGameIRL, alternatives="players")
 
 
 @pytest.fixture(autouse=True)
@@ -32,7 +37,7 @@ BASELINE_STATES = np.array([[0.1], [9.0], [12.0]])
 def test_mms_source_maximiser_is_the_mean_difference_over_two_lambda():
     # k = 1: expert 0 ↔ baseline 0 (distance 0.1), expert 1 ↔ baseline 1 (distance 1).
     # differences (1, 0) and (−1, 1): mean (0, 0.5); λ = 0.5 → w = (0, 0.5), objective 0.25 − 0.125.
-    mms = MaxMarginStateIRL(lam=0.5, standardise=False).fit_windows(EXPERT, BASELINE, EXPERT_STATES,
+    mms = SOURCE_MMS(lam=0.5, standardise=False).fit_windows(EXPERT, BASELINE, EXPERT_STATES,
                                                                     BASELINE_STATES)
     np.testing.assert_allclose(mms.weights_.to_numpy(), [0.0, 0.5], atol=1e-12)
     assert mms.diagnostics_["objective"] == pytest.approx(0.125)
@@ -42,7 +47,7 @@ def test_mms_source_maximiser_is_the_mean_difference_over_two_lambda():
 def test_mms_source_with_two_neighbours_averages_them():
     # expert 0 ↔ baselines 0, 1: mean (0.5, 0.5), difference (0.5, −0.5);
     # expert 1 ↔ baselines 1, 2: mean (2, 2), difference (−2, 0); mean (−0.75, −0.25); λ = 1.
-    mms = MaxMarginStateIRL(k_neighbors=2, lam=1.0, standardise=False).fit_windows(
+    mms = SOURCE_MMS(k_neighbors=2, lam=1.0, standardise=False).fit_windows(
         EXPERT, BASELINE, EXPERT_STATES, BASELINE_STATES)
     np.testing.assert_allclose(mms.weights_.to_numpy(), [-0.375, -0.125], atol=1e-12)
 
@@ -52,7 +57,7 @@ def test_mms_source_optimum_beats_every_perturbation_of_the_stated_objective():
     expert, baseline = rng.normal(size=(30, 3)), rng.normal(size=(40, 3))
     e_states, b_states = rng.normal(size=(30, 2)), rng.normal(size=(40, 2))
     lam = 0.7
-    mms = MaxMarginStateIRL(lam=lam, standardise=False).fit_windows(expert, baseline, e_states, b_states)
+    mms = SOURCE_MMS(lam=lam, standardise=False).fit_windows(expert, baseline, e_states, b_states)
     nearest = np.argmin(((e_states[:, None, :] - b_states[None, :, :]) ** 2).sum(-1), axis=1)
     differences = expert - baseline[nearest]
 
@@ -66,7 +71,7 @@ def test_mms_source_optimum_beats_every_perturbation_of_the_stated_objective():
 
 def test_mms_soft_margin_with_one_short_difference_points_along_it():
     # One difference d = (0.3, 0.4) with ‖d‖ = 0.5 < 1: the hinge 1 − w·d is least at w = d/‖d‖.
-    mms = MaxMarginStateIRL(variant="soft", standardise=False).fit_windows(
+    mms = SOFT_MMS(standardise=False).fit_windows(
         [[0.3, 0.4]], [[0.0, 0.0]], [[0.0]], [[0.0]])
     np.testing.assert_allclose(mms.weights_.to_numpy(), [0.6, 0.8], atol=1e-6)
     assert mms.diagnostics_["objective"] == pytest.approx(0.5, abs=1e-6)
@@ -77,7 +82,7 @@ def test_mms_soft_margin_with_one_short_difference_points_along_it():
 def test_mmg_with_two_orthogonal_margins_splits_the_angle():
     # μ_E = (1, 1); players a (0, 1) and b (1, 0): differences (1, 0), (0, 1) → w = (1, 1)/√2, t = 1/√2;
     # reported t·w = (0.5, 0.5).
-    mmg = MaxMarginGameIRL(standardise=False).fit_windows([[1.0, 1.0]], [[0.0, 1.0], [1.0, 0.0]],
+    mmg = PLAYERS_MMG(standardise=False).fit_windows([[1.0, 1.0]], [[0.0, 1.0], [1.0, 0.0]],
                                                           baseline_players=["a", "b"])
     np.testing.assert_allclose(mmg.weights_.to_numpy(), [0.5, 0.5], atol=1e-6)
     assert mmg.diagnostics_["margin"] == pytest.approx(1 / math.sqrt(2), abs=1e-6)
@@ -87,7 +92,7 @@ def test_mmg_with_two_orthogonal_margins_splits_the_angle():
 def test_mmg_with_one_baseline_player_uses_bootstrap_groups_of_its_rallies():
     # Identical rallies: every bootstrap group has μ = (0, 1), the difference is (1, −1), w = (1, −1)/√2,
     # t = √2, so t·w = (1, −1).
-    mmg = MaxMarginGameIRL(standardise=False, n_groups=7, random_state=0).fit_windows(
+    mmg = PLAYERS_MMG(standardise=False, n_groups=7, random_state=0).fit_windows(
         [[1.0, 0.0], [1.0, 0.0]], [[0.0, 1.0]] * 3)
     np.testing.assert_allclose(mmg.weights_.to_numpy(), [1.0, -1.0], atol=1e-6)
     assert mmg.diagnostics_["n_groups"] == 7
@@ -97,7 +102,7 @@ def test_mmg_with_one_baseline_player_uses_bootstrap_groups_of_its_rallies():
 def test_mmg_without_a_separating_reward_warns_and_gives_zero_weights():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        mmg = MaxMarginGameIRL(standardise=False).fit_windows([[0.0, 0.0]], [[1.0, 0.0], [-1.0, 0.0]],
+        mmg = PLAYERS_MMG(standardise=False).fit_windows([[0.0, 0.0]], [[1.0, 0.0], [-1.0, 0.0]],
                                                               baseline_players=["a", "b"])
     assert any("margin" in str(w.message) for w in caught)
     assert np.abs(mmg.weights_.to_numpy()).max() == 0.0

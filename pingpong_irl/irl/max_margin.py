@@ -1,40 +1,53 @@
 """Model-free max-margin IRL (Abbeel & Ng 2004; Muelling et al. 2014): on game values and on state values.
 
-:class:`MaxMarginGameIRL` (MMG) compares whole rallies: a player's game value is
-V(τ, w) = w·F(τ), F(τ) the sum (discounted by ``discount`` per own shot) of the player's
-features over the rally, averaged over rallies into μ; it maximises the margin t with
-w·(μ_E − μ_j) ≥ t for every baseline player j (or, with one baseline player, for
-``n_groups`` bootstrap groups of that player's rallies) and ‖w‖₂ ≤ 1. The weights
-reported are t·w: their direction is the maximiser's, their norm the margin (0 when no
-reward lets the experts beat every baseline group, so that experts no better than the
-baseline get weights near zero).
+Both compare what the experts did with what they could have done, by default with the
+same sampled alternatives as RE (``alternatives="sampled"``, :mod:`.sampler`): at each of
+the experts' strokes, the expected features of the recorded shot (its latent aims, uniform
+weights) against each alternative shot at the same state.
 
-:class:`MaxMarginStateIRL` (MMS) compares each expert stroke with the k most similar
-baseline states (standardised state vectors, :mod:`pingpong_irl.irl.states`) by their
-H-window values J_H. ``variant="source"`` maximises the source study's objective
-(1/n) Σₜ [J_H^E(t, w) − mean_k J_H^N(nn_k(t), w)] − λ‖w‖², whose maximiser is
-w = d̄/(2λ) with d̄ the mean window difference (the source sums over t; the mean makes
-λ independent of the number of strokes and leaves the direction unchanged);
-``variant="soft"`` minimises the mean hinge (1/n) Σₜ max(0, 1 − w·dₜ) subject to
-‖w‖₂ ≤ 1, which caps the pull of differences already ranked right. Both work on
-standardised features; cvxpy programs check the solver's status and fall back to the
-next solver in ``solvers``.
+* :class:`MaxMarginStateIRL` (MMS) on state values J_H: ``variant="soft"`` minimises the
+  mean hinge max(0, 1 − w·(J^E − J^alt)) over every (stroke, alternative) pair with the
+  style weights' L1 norm at most 1 and ``won``/``lost`` free (bounded, they shrank and the
+  style features absorbed the players' pursuit of winning, as in RE); ``variant="source"``
+  the source study's (1/n) Σ [J^E − J^N] − λ‖w‖², maximised by w = d̄/(2λ).
+* :class:`MaxMarginGameIRL` (MMG) on game values F(τ), the (discounted) sum of a player's
+  features over a rally: per rally the experts' against each of K alternative players who
+  play the k-th alternative at every one of the experts' strokes, by the same soft margin.
+
+``alternatives="players"`` is the source study's setting: MMS compares each expert window
+with the k most similar baseline states, MMG the experts' mean game value with each
+baseline player's (or ``n_groups`` bootstrap groups of one player's rallies), max t with
+w·(μ_E − μ_j) ≥ t and ‖w‖₂ ≤ 1, reported as t·w. On simulated players against a skilled
+opponent the players setting recovers the reward at cosine ≈ 0.4, the sampled one at ≈ 0.9
+(``docs/rewards.md``): another player's realised features differ from the expert's by what
+happened to them as much as by what they chose.
 """
 
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
 
-import cvxpy as cp
 import numpy as np
 import pandas as pd
 from sklearn.neighbors import NearestNeighbors
 
 from ..errors import FitError, FitWarning
+from ..parameters import check_parameters
 from .base import IRLEstimator, warn_if_indistinguishable
-from .bootstrap import resample_groups
 from .data import StrokeData, as_window_matrix
+from .margins import (
+    GameProblem,
+    PairProblem,
+    StateProblem,
+    iterations,
+    rally_pairs,
+    rally_returns,
+    soft_margin,
+    solve_program,
+    stroke_pairs,
+)
+from .problems import set_softmax
+from .sampler import ShotSampler, fit_choice_sets
 from .scaling import select_columns
 from .states import stroke_states
 
@@ -43,22 +56,41 @@ DEFAULT_SOLVERS = ("CLARABEL", "SCS")
 MARGIN_TOLERANCE = 1e-6
 """An MMG margin up to this (the solvers' accuracy) counts as no margin."""
 
+__all__ = ["MaxMarginGameIRL", "MaxMarginStateIRL", "solve_program", "DEFAULT_SOLVERS"]
+
+
+def _alternatives_rule(value) -> str | None:
+    return None if value in ("players", "sampled") or isinstance(value, ShotSampler) else \
+        "'sampled', 'players' or a ShotSampler"
+
+
+def _solvers_rule(value) -> str | None:
+    return None if isinstance(value, (tuple, list)) and value and all(isinstance(v, str) for v in value) else \
+        "a non-empty list of cvxpy solver names"
+
 
 class MaxMarginGameIRL(IRLEstimator):
-    """MMG: the reward under which the experts' rallies beat every baseline player's by the widest margin.
+    """MMG: the reward under which the experts' rallies beat the alternatives' by the widest margin.
 
     Learning uses whole-rally game values, which do not depend on the horizon;
     ``horizon`` sets the window of :meth:`reward`. ``discount`` (0, 1] weighs the
-    player's i-th shot of a rally by discount**i. Features are divided by their std but
-    not centred (a sum over a rally keeps its origin).
+    player's i-th shot of a rally by discount**i.
     """
 
     method = "mmg"
+    _needs_baseline = False  # checked per setting: 'players' needs one
+    _parameter_constraints = {
+        "horizon": ("int", 1, None), "alternatives": _alternatives_rule, "discount": ("float", 1e-9, 1.0),
+        "n_groups": ("int", 2, None), "solvers": _solvers_rule, "standardise": ("bool",),
+        "bootstrap": ("int", 0, None), "n_jobs": ("int or None", None, None),
+    }
 
-    def __init__(self, horizon=3, features=None, discount=1.0, n_groups=10, solvers=DEFAULT_SOLVERS,
-                 standardise=True, bootstrap=0, n_jobs=None, random_state=None):
+    def __init__(self, *, horizon: int = 3, features=None, alternatives="sampled", discount: float = 1.0,
+                 n_groups: int = 10, solvers=DEFAULT_SOLVERS, standardise: bool = True, bootstrap: int = 0,
+                 n_jobs=None, random_state=None):
         self.horizon = horizon
         self.features = features
+        self.alternatives = alternatives
         self.discount = discount
         self.n_groups = n_groups
         self.solvers = solvers
@@ -67,11 +99,16 @@ class MaxMarginGameIRL(IRLEstimator):
         self.n_jobs = n_jobs
         self.random_state = random_state
 
+    def fit(self, strokes, experts, baseline=None):
+        check_parameters(self)
+        return super().fit(strokes, experts, baseline)
+
     def fit_windows(self, expert_returns, baseline_returns, baseline_players=None, feature_names=None):
-        """Fit on precomputed game values F(τ) (rows: rallies, raw units); give ``self``.
+        """Fit on precomputed game values F(τ) (rows: rallies, raw units), the players setting; give ``self``.
 
         ``baseline_players`` labels each baseline rally with its player (default: one player).
         """
+        check_parameters(self)
         expert, names = as_window_matrix(expert_returns, feature_names, "expert_returns")
         baseline, _ = as_window_matrix(baseline_returns, names, "baseline_returns")
         players = np.zeros(len(baseline), dtype=np.int64) if baseline_players is None else \
@@ -79,9 +116,9 @@ class MaxMarginGameIRL(IRLEstimator):
 
         def build(rng):
             scale, keep = self._scale_and_select([expert, baseline], names, centred=False)
-            problem = _GameProblem(scale.transform(select_columns(expert, keep)),
-                                   scale.transform(select_columns(baseline, keep)), players,
-                                   np.arange(len(expert)), len(expert) + np.arange(len(baseline)))
+            problem = GameProblem(scale.transform(select_columns(expert, keep)),
+                                  scale.transform(select_columns(baseline, keep)), players,
+                                  np.arange(len(expert)), len(expert) + np.arange(len(baseline)))
             warn_if_indistinguishable(problem.expert, problem.baseline)
             return problem, scale, {"n_windows": len(expert), "n_baseline": len(baseline)}
 
@@ -92,27 +129,46 @@ class MaxMarginGameIRL(IRLEstimator):
         return False
 
     def _variant(self) -> str:
-        return f"game values, discount {self.discount:g}"
+        setting = "players" if self.alternatives == "players" else "sampled alternatives"
+        return f"game values, {setting}, discount {self.discount:g}"
 
     def _problem_from_strokes(self, data: StrokeData, rng):
-        if not 0.0 < float(self.discount) <= 1.0:
-            raise FitError(f"discount: expected a number in (0, 1], got {self.discount!r}.")
+        if self.alternatives != "players":
+            sets, scale, names, _, info = fit_choice_sets(self.alternatives, data, 1, self._scale_and_select, rng)
+            chosen, alternatives, valid = _expectations(scale, sets)
+            own_index = _own_index(data.strokes, sets.rows)
+            problem = rally_pairs(chosen, alternatives, valid, data.rally[sets.rows], own_index,
+                                  float(self.discount), names)
+            return problem, scale, {**info, "n_rallies": int(len(np.unique(problem.groups)))}
+        if len(data.baseline_rows) == 0:
+            raise FitError("baseline: no usable baseline strokes; --alternatives players needs strokes of players "
+                           "other than the experts.")
         rows = np.concatenate([data.expert_rows, data.baseline_rows])
         scale, keep = self._scale_and_select(data.values[rows], data.names, centred=False)
         returns, pair_rally, pair_hitter = rally_returns(data, float(self.discount))
         returns = scale.transform(select_columns(returns, keep))
         is_expert = np.isin(pair_hitter, data.experts)
         is_baseline = np.isin(pair_hitter, data.baseline)
-        problem = _GameProblem(returns[is_expert], returns[is_baseline],
-                               pd.factorize(pair_hitter[is_baseline])[0], pair_rally[is_expert],
-                               pair_rally[is_baseline])
+        problem = GameProblem(returns[is_expert], returns[is_baseline], pd.factorize(pair_hitter[is_baseline])[0],
+                              pair_rally[is_expert], pair_rally[is_baseline])
         if len(problem.expert) < 1 or len(problem.baseline) < 2:
             raise FitError(f"strokes: {len(problem.expert)} expert and {len(problem.baseline)} baseline rallies "
                            f"with complete features; expected at least 1 and 2.")
         warn_if_indistinguishable(problem.expert, problem.baseline)
         return problem, scale, {"n_windows": len(problem.expert), "n_baseline": len(problem.baseline)}
 
-    def _solve(self, problem: _GameProblem, rng):
+    def _solve(self, problem, rng):
+        if isinstance(problem, PairProblem):
+            weights, solver, status, objective = soft_margin(problem.differences, problem.names, self.solvers,
+                                                             "MMG soft-margin program")
+            return weights, {"solver": solver, "status": status, "objective": objective, "iterations": None,
+                             "margin_violations": float(np.mean(problem.differences @ weights < 1.0)),
+                             "ess": None, "gradient_norm": None}
+        return self._solve_players(problem, rng)
+
+    def _solve_players(self, problem: GameProblem, rng):
+        import cvxpy as cp
+
         mu_expert = problem.expert.mean(axis=0)
         codes = problem.baseline_players
         n_players = int(codes.max()) + 1
@@ -127,6 +183,10 @@ class MaxMarginGameIRL(IRLEstimator):
             draws = rng.multinomial(n, np.full(n, 1.0 / n), size=int(self.n_groups))
             mu_other = draws @ problem.baseline / n
             groups = f"{int(self.n_groups)} bootstrap groups of one player's rallies"
+            warnings.warn("MMG: one baseline player, so the margin is against bootstrap groups of its own rallies, "
+                          "which differ from each other by chance only: the weights say how the experts differ "
+                          "from that player, not what they want (--alternatives sampled compares them with their "
+                          "own alternatives).", FitWarning, stacklevel=2)
         differences = mu_expert - mu_other
         d = differences.shape[1]
         w, t = cp.Variable(d), cp.Variable()
@@ -139,95 +199,114 @@ class MaxMarginGameIRL(IRLEstimator):
             warnings.warn(f"MMG: no reward gives the experts' rallies a higher value than every baseline group's "
                           f"(margin {margin:.3g} ≤ {MARGIN_TOLERANCE:g}): the weights are set to 0.", FitWarning,
                           stacklevel=2)
-        return weights, {"solver": solver, "status": status, "iterations": _iterations(program),
+        return weights, {"solver": solver, "status": status, "iterations": iterations(program),
                          "objective": margin, "margin": margin, "groups": groups, "n_groups": len(mu_other),
                          "ess": None, "gradient_norm": None}
 
 
 class MaxMarginStateIRL(IRLEstimator):
-    """MMS: the reward under which expert windows beat the windows of the most similar baseline states.
+    """MMS: the reward under which the experts' windows beat the alternatives' at the same states.
 
-    ``k_neighbors`` baseline states per expert stroke (1: the source's most similar
-    state); ``variant`` 'source' (closed form, ``lam`` = λ) or 'soft' (hinge, ‖w‖₂ ≤ 1).
+    ``variant`` 'soft' (hinge, see the module) or 'source' (closed form, ``lam`` = λ);
+    with ``alternatives="players"``, ``k_neighbors`` baseline states per expert stroke (1:
+    the source's most similar state).
     """
 
     method = "mms"
+    _needs_baseline = False  # checked per setting: 'players' needs one
+    _parameter_constraints = {
+        "horizon": ("int", 1, None), "alternatives": _alternatives_rule, "variant": ("choice", ("soft", "source")),
+        "k_neighbors": ("int", 1, None), "lam": ("float", 1e-12, None), "solvers": _solvers_rule,
+        "standardise": ("bool",), "bootstrap": ("int", 0, None), "n_jobs": ("int or None", None, None),
+    }
 
-    def __init__(self, horizon=3, features=None, k_neighbors=1, lam=1.0, variant="source",
-                 solvers=DEFAULT_SOLVERS, standardise=True, bootstrap=0, n_jobs=None, random_state=None):
+    def __init__(self, *, horizon: int = 3, features=None, alternatives="sampled", variant: str = "soft",
+                 k_neighbors: int = 1, lam: float = 1.0, solvers=DEFAULT_SOLVERS, standardise: bool = True,
+                 bootstrap: int = 0, n_jobs=None, random_state=None):
         self.horizon = horizon
         self.features = features
+        self.alternatives = alternatives
+        self.variant = variant
         self.k_neighbors = k_neighbors
         self.lam = lam
-        self.variant = variant
         self.solvers = solvers
         self.standardise = standardise
         self.bootstrap = bootstrap
         self.n_jobs = n_jobs
         self.random_state = random_state
 
-    def fit_windows(self, expert_windows, baseline_windows, expert_states, baseline_states, feature_names=None):
-        """Fit on precomputed H-window mean features and state vectors (rows: strokes); give ``self``.
+    def fit(self, strokes, experts, baseline=None):
+        check_parameters(self)
+        return super().fit(strokes, experts, baseline)
 
-        States are compared as given (standardise them first if their units differ).
+    def fit_windows(self, expert_windows, baseline_windows, expert_states, baseline_states, feature_names=None):
+        """Fit on precomputed H-window mean features and state vectors (rows: strokes), the players setting.
+
+        States are compared as given (standardise them first if their units differ); gives ``self``.
         """
+        check_parameters(self)
         expert, names = as_window_matrix(expert_windows, feature_names, "expert_windows")
         baseline, _ = as_window_matrix(baseline_windows, names, "baseline_windows")
         e_states = np.asarray(expert_states, dtype=float).reshape(len(expert), -1)
         b_states = np.asarray(baseline_states, dtype=float).reshape(len(baseline), -1)
+        self._check_neighbours(len(baseline))
 
         def build(rng):
             scale, keep = self._scale_and_select([expert, baseline], names)
-            problem = _StateProblem(scale.transform(select_columns(expert, keep)), e_states,
-                                    scale.transform(select_columns(baseline, keep)), b_states,
-                                    np.arange(len(expert)), len(expert) + np.arange(len(baseline)))
+            problem = StateProblem(scale.transform(select_columns(expert, keep)), e_states,
+                                   scale.transform(select_columns(baseline, keep)), b_states,
+                                   np.arange(len(expert)), len(expert) + np.arange(len(baseline)))
             warn_if_indistinguishable(problem.expert, problem.baseline)
             return problem, scale, {"n_windows": len(expert), "n_baseline": len(baseline)}
 
-        self._check_params(len(baseline))
         self._fit_arrays(build)
         return self
 
     def _variant(self) -> str:
-        return f"{self.variant}, k={self.k_neighbors}"
+        if self.alternatives == "players":
+            return f"{self.variant}, players, k={self.k_neighbors}"
+        return f"{self.variant}, sampled alternatives"
 
-    def _check_params(self, n_baseline: int) -> None:
-        if self.variant not in ("source", "soft"):
-            raise FitError(f"variant: expected 'source' or 'soft', got {self.variant!r}.")
-        k = self.k_neighbors
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
-            raise FitError(f"k_neighbors: expected a whole number ≥ 1, got {k!r}.")
-        if k > n_baseline:
-            raise FitError(f"k_neighbors: {k} neighbours asked for but only {n_baseline} baseline windows; "
-                           f"expected k_neighbors ≤ the number of baseline windows.")
-        if self.variant == "source" and not float(self.lam) > 0:
-            raise FitError(f"lam: expected a positive number, got {self.lam!r}.")
+    def _check_neighbours(self, n_baseline: int) -> None:
+        if self.k_neighbors > n_baseline:
+            raise FitError(f"k_neighbors: {self.k_neighbors} neighbours asked for but only {n_baseline} baseline "
+                           f"windows; expected k_neighbors ≤ the number of baseline windows.")
 
     def _problem_from_strokes(self, data: StrokeData, rng):
-        self._check_params(len(data.baseline_rows))
+        if self.alternatives != "players":
+            sets, scale, names, _, info = fit_choice_sets(self.alternatives, data, int(self.horizon),
+                                                          self._scale_and_select, rng)
+            chosen, alternatives, valid = _expectations(scale, sets)
+            return stroke_pairs(chosen, alternatives, valid, data.rally[sets.rows], names), scale, info
+        if len(data.baseline_rows) == 0:
+            raise FitError("baseline: no usable baseline strokes; --alternatives players needs strokes of players "
+                           "other than the experts.")
+        self._check_neighbours(len(data.baseline_rows))
         rows = np.concatenate([data.expert_rows, data.baseline_rows])
         scale, keep = self._scale_and_select(data.windows[rows], data.names)
         states = stroke_states(data.strokes)
         state_scale = states.scale(rows)
         windows = select_columns(data.windows, keep)
-        problem = _StateProblem(scale.transform(windows[data.expert_rows]),
-                                states.standardised(state_scale, data.expert_rows),
-                                scale.transform(windows[data.baseline_rows]),
-                                states.standardised(state_scale, data.baseline_rows),
-                                data.rally[data.expert_rows], data.rally[data.baseline_rows])
+        problem = StateProblem(scale.transform(windows[data.expert_rows]),
+                               states.standardised(state_scale, data.expert_rows),
+                               scale.transform(windows[data.baseline_rows]),
+                               states.standardised(state_scale, data.baseline_rows),
+                               data.rally[data.expert_rows], data.rally[data.baseline_rows])
         warn_if_indistinguishable(problem.expert, problem.baseline)
-        info = {"n_windows": len(data.expert_rows), "n_baseline": len(data.baseline_rows),
-                "states": states.report()}
-        return problem, scale, info
+        return problem, scale, {"n_windows": len(data.expert_rows), "n_baseline": len(data.baseline_rows),
+                                "states": states.report()}
 
-    def _solve(self, problem: _StateProblem, rng):
-        # Brute force (chunked distance products) beats the trees on 15-d states: measured 1.7 s against
-        # 2.5 s (k-d tree) for 10⁴ expert and 5·10⁴ baseline states on 2 cores.
-        neighbours = NearestNeighbors(n_neighbors=int(self.k_neighbors), algorithm="brute").fit(
-            problem.baseline_states)
-        distance, index = neighbours.kneighbors(problem.expert_states)
-        differences = problem.expert - problem.baseline[index].mean(axis=1)
-        common = {"ess": None, "gradient_norm": None, "mean_neighbour_distance": float(distance.mean())}
+    def _solve(self, problem, rng):
+        if isinstance(problem, PairProblem):
+            differences, common = problem.differences, {"ess": None, "gradient_norm": None}
+        else:
+            # Brute force (chunked distance products) beats the trees on 15-d states: measured 1.7 s against
+            # 2.5 s (k-d tree) for 10⁴ expert and 5·10⁴ baseline states on 2 cores.
+            neighbours = NearestNeighbors(n_neighbors=int(self.k_neighbors), algorithm="brute").fit(
+                problem.baseline_states)
+            distance, index = neighbours.kneighbors(problem.expert_states)
+            differences = problem.expert - problem.baseline[index].mean(axis=1)
+            common = {"ess": None, "gradient_norm": None, "mean_neighbour_distance": float(distance.mean())}
         if self.variant == "source":
             lam = float(self.lam)
             mean_difference = differences.mean(axis=0)
@@ -235,98 +314,40 @@ class MaxMarginStateIRL(IRLEstimator):
             objective = float(weights @ mean_difference - lam * weights @ weights)
             return weights, {"solver": "closed form", "status": "optimal", "iterations": 0,
                              "objective": objective, **common}
+        if isinstance(problem, PairProblem):
+            weights, solver, status, objective = soft_margin(differences, problem.names, self.solvers,
+                                                             "MMS soft-margin program")
+            return weights, {"solver": solver, "status": status, "iterations": None, "objective": objective,
+                             "margin_violations": float(np.mean(differences @ weights < 1.0)), **common}
+        import cvxpy as cp
+
         w = cp.Variable(differences.shape[1])
         program = cp.Problem(cp.Minimize(cp.sum(cp.pos(1 - differences @ w)) / len(differences)),
                              [cp.norm(w, 2) <= 1])
         solver, status = solve_program(program, self.solvers, "MMS soft-margin program")
         weights = np.asarray(w.value, dtype=float)
         violated = float(np.mean(differences @ weights < 1.0))
-        return weights, {"solver": solver, "status": status, "iterations": _iterations(program),
+        return weights, {"solver": solver, "status": status, "iterations": iterations(program),
                          "objective": float(program.value), "margin_violations": violated, **common}
 
 
-def solve_program(program: cp.Problem, solvers, what: str) -> tuple[str, str]:
-    """Solve a cvxpy ``program`` with the first of ``solvers`` that reports an optimum; give (solver, status).
+def _expectations(scale, sets) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Give standardised (chosen expectation (n, d), alternatives (n, K, d), usable (n, K)) of choice sets.
 
-    An 'optimal_inaccurate' answer is kept (with a warning) only when no solver does
-    better; when every solver fails, one :class:`FitError` names them and why.
+    The chosen expectation weighs the recorded shot's latent aims by their kernel weights
+    (a failed ball of unknown landing by its alternatives' chances of failing); the
+    alternatives are the options drawn from the proposal (the last K of each set).
     """
-    failures: list[str] = []
-    inaccurate: tuple[str, dict] | None = None
-    for solver in tuple(solvers):
-        try:
-            program.solve(solver=solver)
-        except (cp.error.SolverError, ValueError) as exc:
-            failures.append(f"{solver} failed ({str(exc).strip().splitlines()[0].rstrip('.')})")
-            continue
-        if program.status == cp.OPTIMAL:
-            return solver, program.status
-        if program.status == cp.OPTIMAL_INACCURATE and inaccurate is None:
-            inaccurate = (solver, {v.id: v.value for v in program.variables()})
-        failures.append(f"{solver} returned '{program.status}'")
-    if inaccurate is not None:
-        solver, values = inaccurate
-        for v in program.variables():
-            v.value = values[v.id]
-        warnings.warn(f"{what}: {solver} reached only an inaccurate optimum.", FitWarning, stacklevel=3)
-        return solver, cp.OPTIMAL_INACCURATE
-    raise FitError(f"{what}: no solver found an optimum ({'; '.join(failures) or 'no solver given'}); "
-                   f"expected one of the solvers {', '.join(map(str, solvers))} to succeed.")
+    chosen = scale.transform(np.where(np.isfinite(sets.chosen_log_weight)[..., None], np.nan_to_num(sets.chosen), 0.0))
+    _, weights = set_softmax(chosen, sets.chosen_log_weight, np.zeros(chosen.shape[-1]))
+    mean = np.einsum("nm,nmd->nd", weights, chosen)
+    k = int(sets.info["alternatives"])
+    alternatives = scale.transform(np.nan_to_num(sets.options[:, -k:]))
+    valid = np.isfinite(sets.options_log_weight[:, -k:])
+    return mean, alternatives, valid
 
 
-def rally_returns(data: StrokeData, discount: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Give each (rally, player) pair's game value F(τ) (raw units), its rally code and its player.
-
-    Only the experts' and baseline players' strokes count; a pair with a stroke whose
-    features are missing is left out (its sum would be wrong).
-    """
-    strokes = data.strokes
-    rows = np.flatnonzero(np.isin(strokes["hitter"].to_numpy(dtype=object), data.experts + data.baseline))
-    hitter = strokes["hitter"].to_numpy(dtype=object)[rows]
-    pair = pd.factorize(pd.Series(data.rally[rows]).astype(str) + "\x1f" + pd.Series(hitter).astype(str))[0]
-    order = np.lexsort((strokes["stroke_index"].to_numpy()[rows], pair))
-    pair_sorted = pair[order]
-    starts = np.flatnonzero(np.r_[True, pair_sorted[1:] != pair_sorted[:-1]])
-    own_index = np.arange(len(order)) - np.repeat(starts, np.diff(np.r_[starts, len(order)]))
-    values = data.values[rows][order]
-    complete = np.logical_and.reduceat(np.isfinite(values).all(axis=1), starts)
-    weighted = np.nan_to_num(values) * (discount ** own_index)[:, None]
-    sums = np.add.reduceat(weighted, starts, axis=0)
-    first = rows[order][starts]
-    return sums[complete], data.rally[first][complete], strokes["hitter"].to_numpy(dtype=object)[first][complete]
-
-
-# --- problems ----------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class _GameProblem:
-    expert: np.ndarray
-    baseline: np.ndarray
-    baseline_players: np.ndarray
-    expert_groups: np.ndarray
-    baseline_groups: np.ndarray
-
-    def resample(self, rng) -> _GameProblem:
-        e, b = resample_groups([self.expert_groups, self.baseline_groups], rng)
-        return _GameProblem(self.expert[e], self.baseline[b], self.baseline_players[b], self.expert_groups[e],
-                            self.baseline_groups[b])
-
-
-@dataclass(frozen=True)
-class _StateProblem:
-    expert: np.ndarray
-    expert_states: np.ndarray
-    baseline: np.ndarray
-    baseline_states: np.ndarray
-    expert_groups: np.ndarray
-    baseline_groups: np.ndarray
-
-    def resample(self, rng) -> _StateProblem:
-        e, b = resample_groups([self.expert_groups, self.baseline_groups], rng)
-        return _StateProblem(self.expert[e], self.expert_states[e], self.baseline[b], self.baseline_states[b],
-                             self.expert_groups[e], self.baseline_groups[b])
-
-
-def _iterations(program: cp.Problem):
-    stats = program.solver_stats
-    return None if stats is None else stats.num_iters
+def _own_index(strokes: pd.DataFrame, rows: np.ndarray) -> np.ndarray:
+    """Give the index of each stroke on ``rows`` among its hitter's strokes of the rally (0 for the first)."""
+    index = strokes["stroke_index"].to_numpy()[rows]
+    return index // 2

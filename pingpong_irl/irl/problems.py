@@ -93,8 +93,8 @@ class ChoiceProblem:
 
     def objective(self, theta: np.ndarray) -> tuple[float, np.ndarray]:
         """Give the mean conditional log-likelihood (up to constants of θ) and its gradient E_chosen − E_options."""
-        top_c, p_c = _softmax(self.chosen, self.chosen_log_weight, theta)
-        top_o, p_o = _softmax(self.options, self.options_log_weight, theta)
+        top_c, p_c = set_softmax(self.chosen, self.chosen_log_weight, theta)
+        top_o, p_o = set_softmax(self.options, self.options_log_weight, theta)
         gradient = (np.einsum("nm,nmd->d", p_c, self.chosen) - np.einsum("nm,nmd->d", p_o, self.options)) / len(p_c)
         return float(np.mean(top_c - top_o)), gradient
 
@@ -115,8 +115,8 @@ class ChoiceProblem:
 
     def effective_sizes(self, theta: np.ndarray) -> tuple[float, float]:
         """Give the mean per-set ESS of the fitted option weights and of the importance weights alone."""
-        _, p = _softmax(self.options, self.options_log_weight, theta)
-        _, q = _softmax(self.options, self.options_log_weight, np.zeros_like(theta))
+        _, p = set_softmax(self.options, self.options_log_weight, theta)
+        _, q = set_softmax(self.options, self.options_log_weight, np.zeros_like(theta))
         return float(np.mean(1.0 / np.sum(p * p, axis=1))), float(np.mean(1.0 / np.sum(q * q, axis=1)))
 
     def resample(self, rng) -> ChoiceProblem:
@@ -125,7 +125,7 @@ class ChoiceProblem:
                              self.options_log_weight[rows], self.groups[rows], self.names)
 
 
-def _softmax(values: np.ndarray, log_weight: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def set_softmax(values: np.ndarray, log_weight: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Give each set's log Σ e^{θ·F + w} and the normalised weights, max-shifted (absent members weigh 0)."""
     n, m, d = values.shape
     scores = (values.reshape(n * m, d) @ theta).reshape(n, m) + log_weight

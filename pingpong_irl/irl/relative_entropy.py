@@ -30,7 +30,6 @@ import warnings
 import numpy as np
 import pandas as pd
 from scipy.optimize import minimize
-from sklearn.base import clone
 from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
@@ -41,7 +40,7 @@ from ..strokes import validate_strokes
 from .base import IRLEstimator, warn_if_indistinguishable
 from .data import StrokeData, as_window_matrix, player_list
 from .problems import ChoiceProblem, PlayersProblem
-from .sampler import ShotSampler, check_sampler
+from .sampler import ShotSampler, fit_choice_sets
 from .scaling import select_columns
 from .shots import serves
 
@@ -194,31 +193,13 @@ class RelativeEntropyIRL(IRLEstimator):
             warn_if_indistinguishable(problem.expert, problem.baseline)
             self.sampler_ = None
             return problem, scale, {**info, "n_baseline": len(data.baseline_rows)}
-        sampler = clone(check_sampler(self.alternatives))
-        serve = np.zeros(len(data.strokes), dtype=bool) if sampler.include_serves else serves(data.strokes)
-        expert_rows = data.expert_rows[~serve[data.expert_rows]]
-        baseline_rows = data.baseline_rows[~serve[data.baseline_rows]]
-        if len(expert_rows) < 2:
-            raise FitError(f"experts: {len(expert_rows)} usable expert strokes besides serves; sampled alternatives "
-                           f"need at least two (--include-serves fits serves too).")
-        rows = np.concatenate([expert_rows, baseline_rows])
-        scale, keep = self._scale_and_select(data.windows[rows], data.names)
-        names = [data.names[i] for i in keep]
-        seed = int(rng.integers(2**31))
-        sampler.fit(data.strokes, select_columns(data.values, keep), data.members, rows, expert_rows,
-                    int(self.horizon), seed)
-        sets = sampler.choice_sets(data.strokes, expert_rows, names, rng)
-        if len(sets.rows) < 2:
-            raise FitError(f"experts: {len(sets.rows)} of {len(expert_rows)} strokes give a choice set (a recorded "
-                           f"landing or a failure); expected at least two.")
+        sets, scale, names, sampler, info = fit_choice_sets(self.alternatives, data, int(self.horizon),
+                                                            self._scale_and_select, rng)
         problem = _choice_problem(scale.transform(sets.chosen), sets.chosen_log_weight,
                                   scale.transform(sets.options), sets.options_log_weight,
                                   data.rally[sets.rows], names)
         self.sampler_ = sampler
-        return problem, scale, {"n_windows": len(sets.rows), "n_baseline": int(np.isfinite(
-            sets.options_log_weight).sum()), "alternatives": {**sampler.describe(), **sets.info},
-            "serves_left_out": int(len(data.expert_rows) - len(expert_rows)),
-            "baseline_strokes_in_outcomes": len(baseline_rows)}
+        return problem, scale, info
 
     def _solve(self, problem, rng):
         d = problem.chosen.shape[-1] if isinstance(problem, ChoiceProblem) else problem.expert.shape[1]

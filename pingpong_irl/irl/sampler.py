@@ -114,6 +114,42 @@ class ShotSampler(BaseEstimator):
         return out
 
 
+def fit_choice_sets(alternatives, data, horizon: int, scale_and_select, rng: np.random.Generator):
+    """Fit the sampled-alternatives strategy on a fit's strokes and give the experts' choice sets.
+
+    ``data`` is the fit's :class:`~.data.StrokeData`; ``scale_and_select(windows, names)`` the
+    estimator's standardisation (which leaves constant features out). Gives (sets, scale, names,
+    fitted sampler, info). Serves are left out unless the strategy includes them.
+    """
+    from sklearn.base import clone
+
+    from ..errors import FitError
+    from .scaling import select_columns
+    from .shots import serves
+
+    sampler = clone(check_sampler(alternatives))
+    serve = np.zeros(len(data.strokes), dtype=bool) if sampler.include_serves else serves(data.strokes)
+    expert_rows = data.expert_rows[~serve[data.expert_rows]]
+    baseline_rows = data.baseline_rows[~serve[data.baseline_rows]]
+    if len(expert_rows) < 2:
+        raise FitError(f"experts: {len(expert_rows)} usable expert strokes besides serves; sampled alternatives "
+                       f"need at least two (--include-serves fits serves too).")
+    rows = np.concatenate([expert_rows, baseline_rows])
+    scale, keep = scale_and_select(data.windows[rows], data.names)
+    names = [data.names[i] for i in keep]
+    sampler.fit(data.strokes, select_columns(data.values, keep), data.members, rows, expert_rows, int(horizon),
+                int(rng.integers(2**31)))
+    sets = sampler.choice_sets(data.strokes, expert_rows, names, rng)
+    if len(sets.rows) < 2:
+        raise FitError(f"experts: {len(sets.rows)} of {len(expert_rows)} strokes give a choice set (a recorded "
+                       f"landing or a failure); expected at least two.")
+    info = {"n_windows": len(sets.rows), "n_baseline": int(np.isfinite(sets.options_log_weight).sum()),
+            "alternatives": {**sampler.describe(), **sets.info},
+            "serves_left_out": int(len(data.expert_rows) - len(expert_rows)),
+            "baseline_strokes_in_outcomes": len(baseline_rows)}
+    return sets, scale, names, sampler, info
+
+
 def landing_error(strokes: pd.DataFrame, rows: np.ndarray) -> tuple[float, int]:
     """Give the median distance [m] from recorded bounces to the flight model's landings, and how many were compared.
 

@@ -1,0 +1,167 @@
+"""The programs and problems of the max-margin estimators: cvxpy with solver fallback, game values, pairs.
+
+Each problem holds standardised features and the rally of each row, so that the bootstrap
+resamples whole rallies (:mod:`.bootstrap`).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import cvxpy as cp
+import numpy as np
+import pandas as pd
+
+from ..errors import FitError, FitWarning
+from .bootstrap import resample_groups
+from .data import StrokeData
+
+OUTCOME_FEATURES = ("won", "lost")
+"""Features the soft margins leave unbounded: winning and not failing are every player's aim (``docs/rewards.md``)."""
+
+
+def soft_margin(differences: np.ndarray, names, solvers, what: str) -> tuple[np.ndarray, str, str, float]:
+    """Minimise the mean hinge max(0, 1 − w·d) over rows d with the style weights' L1 norm at most 1.
+
+    The outcome weights (:data:`OUTCOME_FEATURES`) are free, as the tolerance of RE leaves
+    them: bounded like the others, they shrink and the style weights take over their part.
+    Gives (w, solver, status, objective).
+    """
+    names = list(names)
+    style = np.flatnonzero(~np.isin(np.asarray(names, dtype=object), OUTCOME_FEATURES))
+    w = cp.Variable(differences.shape[1])
+    constraints = [cp.norm1(w[style]) <= 1] if len(style) else []
+    program = cp.Problem(cp.Minimize(cp.sum(cp.pos(1 - differences @ w)) / len(differences)), constraints)
+    solver, status = solve_program(program, solvers, what)
+    return np.asarray(w.value, dtype=float), solver, status, float(program.value)
+
+
+def solve_program(program: cp.Problem, solvers, what: str) -> tuple[str, str]:
+    """Solve a cvxpy ``program`` with the first of ``solvers`` that reports an optimum; give (solver, status).
+
+    An 'optimal_inaccurate' answer is kept (with a warning) only when no solver does
+    better; when every solver fails, one :class:`FitError` names them and why.
+    """
+    failures: list[str] = []
+    inaccurate: tuple[str, dict] | None = None
+    for solver in tuple(solvers):
+        try:
+            program.solve(solver=solver)
+        except (cp.error.SolverError, ValueError) as exc:
+            failures.append(f"{solver} failed ({str(exc).strip().splitlines()[0].rstrip('.')})")
+            continue
+        if program.status == cp.OPTIMAL:
+            return solver, program.status
+        if program.status == cp.OPTIMAL_INACCURATE and inaccurate is None:
+            inaccurate = (solver, {v.id: v.value for v in program.variables()})
+        failures.append(f"{solver} returned '{program.status}'")
+    if inaccurate is not None:
+        solver, values = inaccurate
+        for v in program.variables():
+            v.value = values[v.id]
+        warnings.warn(f"{what}: {solver} reached only an inaccurate optimum.", FitWarning, stacklevel=3)
+        return solver, cp.OPTIMAL_INACCURATE
+    raise FitError(f"{what}: no solver found an optimum ({'; '.join(failures) or 'no solver given'}); "
+                   f"expected one of the solvers {', '.join(map(str, solvers))} to succeed.")
+
+
+def rally_returns(data: StrokeData, discount: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Give each (rally, player) pair's game value F(τ) (raw units), its rally code and its player.
+
+    Only the experts' and baseline players' strokes count; a pair with a stroke whose
+    features are missing is left out (its sum would be wrong).
+    """
+    strokes = data.strokes
+    rows = np.flatnonzero(np.isin(strokes["hitter"].to_numpy(dtype=object), data.experts + data.baseline))
+    hitter = strokes["hitter"].to_numpy(dtype=object)[rows]
+    pair = pd.factorize(pd.Series(data.rally[rows]).astype(str) + "\x1f" + pd.Series(hitter).astype(str))[0]
+    order = np.lexsort((strokes["stroke_index"].to_numpy()[rows], pair))
+    pair_sorted = pair[order]
+    starts = np.flatnonzero(np.r_[True, pair_sorted[1:] != pair_sorted[:-1]])
+    own_index = np.arange(len(order)) - np.repeat(starts, np.diff(np.r_[starts, len(order)]))
+    values = data.values[rows][order]
+    complete = np.logical_and.reduceat(np.isfinite(values).all(axis=1), starts)
+    weighted = np.nan_to_num(values) * (discount ** own_index)[:, None]
+    sums = np.add.reduceat(weighted, starts, axis=0)
+    first = rows[order][starts]
+    return sums[complete], data.rally[first][complete], strokes["hitter"].to_numpy(dtype=object)[first][complete]
+
+
+# --- problems ----------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class GameProblem:
+    """Game values F(τ) of the experts' and the baseline players' rallies (the players setting of MMG)."""
+
+    expert: np.ndarray
+    baseline: np.ndarray
+    baseline_players: np.ndarray
+    expert_groups: np.ndarray
+    baseline_groups: np.ndarray
+
+    def resample(self, rng) -> GameProblem:
+        e, b = resample_groups([self.expert_groups, self.baseline_groups], rng)
+        return GameProblem(self.expert[e], self.baseline[b], self.baseline_players[b], self.expert_groups[e],
+                            self.baseline_groups[b])
+
+
+@dataclass(frozen=True)
+class StateProblem:
+    """Expert and baseline windows with their states (the players setting of MMS)."""
+
+    expert: np.ndarray
+    expert_states: np.ndarray
+    baseline: np.ndarray
+    baseline_states: np.ndarray
+    expert_groups: np.ndarray
+    baseline_groups: np.ndarray
+
+    def resample(self, rng) -> StateProblem:
+        e, b = resample_groups([self.expert_groups, self.baseline_groups], rng)
+        return StateProblem(self.expert[e], self.expert_states[e], self.baseline[b], self.baseline_states[b],
+                             self.expert_groups[e], self.baseline_groups[b])
+
+
+@dataclass(frozen=True)
+class PairProblem:
+    """Rows of differences (chosen − alternative) with the rally of each, and the features' names."""
+
+    differences: np.ndarray
+    groups: np.ndarray
+    names: tuple[str, ...]
+
+    def resample(self, rng) -> PairProblem:
+        (rows,) = resample_groups([self.groups], rng)
+        return PairProblem(self.differences[rows], self.groups[rows], self.names)
+
+
+def stroke_pairs(chosen_mean: np.ndarray, alternatives: np.ndarray, valid: np.ndarray, groups: np.ndarray,
+                 names) -> PairProblem:
+    """Give the (stroke, alternative) differences of choice sets: the chosen expectation minus each alternative."""
+    rows, cols = np.nonzero(valid)
+    return PairProblem(chosen_mean[rows] - alternatives[rows, cols], np.asarray(groups)[rows], tuple(names))
+
+
+def rally_pairs(chosen_mean: np.ndarray, alternatives: np.ndarray, valid: np.ndarray, groups: np.ndarray,
+                own_index: np.ndarray, discount: float, names) -> PairProblem:
+    """Give per rally and alternative player j the game-value difference Σ discountⁱ (chosen − alternative j).
+
+    Alternative player j plays the j-th alternative at every one of the experts' strokes of
+    the rally (where it is unusable, the set's own mean stands in).
+    """
+    codes, first = np.unique(np.asarray(groups), return_index=True)
+    position = np.searchsorted(codes, groups)
+    weight = (float(discount) ** np.asarray(own_index))[:, None]
+    filled = np.where(valid[..., None], alternatives, chosen_mean[:, None, :])
+    expert = np.zeros((len(codes), chosen_mean.shape[1]))
+    np.add.at(expert, position, weight * chosen_mean)
+    others = np.zeros((len(codes), alternatives.shape[1], chosen_mean.shape[1]))
+    np.add.at(others, position, weight[..., None] * filled)
+    differences = (expert[:, None, :] - others).reshape(-1, chosen_mean.shape[1])
+    return PairProblem(differences, np.repeat(codes, alternatives.shape[1]), tuple(names))
+
+
+def iterations(program: cp.Problem):
+    stats = program.solver_stats
+    return None if stats is None else stats.num_iters
