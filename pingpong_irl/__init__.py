@@ -11,7 +11,7 @@ except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0"
 
 from .errors import (FeatureError, FitError, FitWarning, LoaderError, OutputError, PingPongIRLError,
-                     ScenarioError, StrokeTableError)
+                     ReportError, ScenarioError, StrokeTableError)
 from .features import (CELL_FEATURES, FEATURE_NAMES, FEATURES, FeatureInfo, StrokeFeatures,
                        compute_features, feature_table)
 from .strokes import (OPTIONAL_COLUMNS, OUTCOMES, REQUIRED_COLUMNS, credit_forced_errors, read_metadata,
@@ -49,7 +49,7 @@ def __dir__() -> list[str]:
 __all__ = [
     "__version__",
     "PingPongIRLError", "StrokeTableError", "FeatureError", "ScenarioError", "LoaderError",
-    "FitError", "OutputError",
+    "FitError", "OutputError", "ReportError",
     "REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "OUTCOMES",
     "validate_strokes", "read_strokes", "write_strokes", "read_metadata", "credit_forced_errors",
     "FEATURES", "FEATURE_NAMES", "CELL_FEATURES", "FeatureInfo", "StrokeFeatures",

@@ -30,6 +30,10 @@ class FitError(PingPongIRLError, RuntimeError):
     """An estimator cannot be fitted on the data it was given."""
 
 
+class ReportError(PingPongIRLError, ValueError):
+    """A result handed to the report lacks a field the report needs, or has it in the wrong shape."""
+
+
 class OutputError(PingPongIRLError, OSError):
     """An output path cannot be written (exists without --force, or is an input)."""
 
