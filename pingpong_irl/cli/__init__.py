@@ -23,6 +23,8 @@ COMMANDS = (
     "load",
     "simulate",
     "infer",
+    "players",
+    "report",
     "demo",
 )
 """The subcommands' modules in this package, in the order ``--help`` lists them (a new command is one entry)."""

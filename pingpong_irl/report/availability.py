@@ -47,8 +47,9 @@ def availability_figure(reports: Mapping[str, Mapping], *, title: str | None = N
     for row, name in enumerate(names):
         ok = np.array([f in parts[name]["available"] for f in FEATURE_NAMES])
         cols = np.arange(len(FEATURE_NAMES))
-        grid.scatter(cols[ok], np.full(ok.sum(), row), marker="s", s=70, color=OKABE_ITO[2])
-        grid.scatter(cols[~ok], np.full((~ok).sum(), row), marker="x", s=55, color=UNCERTAIN, linewidths=2)
+        grid.scatter(cols[ok], np.full(ok.sum(), row), marker="s", s=70, color=OKABE_ITO[2], gid="available")
+        grid.scatter(cols[~ok], np.full((~ok).sum(), row), marker="x", s=55, color=UNCERTAIN, linewidths=2,
+                     gid="unavailable")
     grid.set_xticks(range(len(FEATURE_NAMES)), FEATURE_NAMES, rotation=60, ha="right", rotation_mode="anchor")
     grid.set_yticks(range(len(names)), [_row_label(n, parts[n]) for n in names])
     grid.set_ylim(len(names) - 0.5, -0.5)
