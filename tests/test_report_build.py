@@ -8,6 +8,7 @@ import re
 
 import pandas as pd
 import pytest
+from markupsafe import escape
 from report_inputs import SAMPLE, classify_result, cluster_result, decode_png, horizons_result, simulated
 
 import pingpong_irl as pp
@@ -64,8 +65,8 @@ def test_the_page_says_in_words_what_each_player_prefers(written):
     html = (out / "index.html").read_text(encoding="utf-8")
     assert set(report.data["statements"]) == {"server", "returner"}
     for sentence in report.data["statements"].values():
-        assert sentence.replace("'", "&#39;") in html
-        assert "clear: interval excludes 0" in sentence or "cannot tell" in sentence
+        assert str(escape(sentence)) in html
+        assert "clear (interval excludes 0)" in sentence or "cannot tell" in sentence
 
 
 def test_the_data_file_holds_the_fits_and_roles(written):

@@ -43,6 +43,18 @@ def test_without_an_interval_the_direction_comes_with_how_sure_is_unknown():
     assert statement.text == "avoids errors (net and out balls) (no interval computed: how sure is unknown)"
 
 
+def test_a_player_summary_counts_the_clear_preferences_it_does_not_list():
+    fit = fit_dict({name: (0.1 * (i + 1), 0.05, 2.0) for i, name in enumerate(["ball_speed", "smash", "edge_side"])})
+    said = describe_player("p", fit, top=2)["sentence"]
+    assert said.endswith("keeps balls away from the side lines; likes to smash; and 1 more.")  # by |weight|
+
+
+def test_without_intervals_the_summary_says_how_sure_is_unknown():
+    said = describe_player("p", fit_dict({"smash": (-0.4, None, None)}))["sentence"]
+    assert said == ("p (RE, horizon 1, 400 strokes fitted) — no interval computed: how sure is unknown: "
+                    "avoids smashing.")
+
+
 def test_statements_put_clear_preferences_first_strongest_first():
     fit = fit_dict({"ball_speed": (0.2, 0.1, 0.3), "smash": (-0.9, -1.2, -0.6), "edge_side": (1.5, -0.5, 3.0)})
     order = [s.feature for s in fit_statements(fit)]
@@ -59,7 +71,8 @@ def test_a_player_with_no_clear_weight_is_said_to_show_none():
 def test_a_player_summary_names_its_clear_preferences():
     fit = fit_dict({"ball_speed": (0.6, 0.3, 0.9), "edge_side": (0.2, -0.1, 0.4)}, method="mms", horizon=2)
     said = describe_player("ace", fit)
-    assert said["sentence"].startswith("ace (MMS, horizon 2, 400 strokes fitted): prefers fast balls (clear")
+    assert said["sentence"].startswith("ace (MMS, horizon 2, 400 strokes fitted) — clear (interval excludes 0): "
+                                       "prefers fast balls.")
     assert said["sentence"].endswith("Cannot tell for 1 of 2 features (their intervals cover 0).")
     assert [s.feature for s in said["clear"]] == ["ball_speed"]
 

@@ -20,7 +20,7 @@ from .shapes import horizon_blocks
 from .style import colours_for, new_figure, styled
 
 PANELS = (("loglik", "held-out log-likelihood [nats per shot]"),
-          ("reward_difference", "reward difference, experts − others [reward units]"),
+          ("reward_difference", "reward difference, experts − others\n[reward units]"),
           ("auc", "held-out AUC [1]"))
 
 
@@ -55,7 +55,7 @@ def horizon_figure(result: Mapping, *, title: str | None = None) -> Figure:
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         if column == "auc":
             ax.axhline(0.5, color="#777777", linestyle=":", linewidth=1)
-            ax.text(ax.get_xlim()[1], 0.5, " chance", va="bottom", ha="right", fontsize=7.5, color="#555555")
+            ax.text(ax.get_xlim()[0], 0.5, " chance", va="bottom", ha="left", fontsize=7.5, color="#555555")
         if not ax.lines:
             ax.text(0.5, 0.5, "not computed", transform=ax.transAxes, ha="center", va="center", color="#777777")
     found = {}

@@ -50,6 +50,9 @@ class Statement:
 
     feature: str
     text: str
+    """The statement with how sure it is, e.g. "prefers fast balls (clear: interval excludes 0)"."""
+    phrase: str
+    """The direction alone ("prefers fast balls"), empty when it cannot be told."""
     certainty: str
     """:data:`~pingpong_irl.report.shapes.CLEAR`, ``UNCERTAIN`` or ``NO_INTERVAL``."""
     per_std: float
@@ -63,13 +66,14 @@ def feature_statement(feature: str, per_std: float, low: float = np.nan, high: f
 
     certainty = str(interval_status(np.array([low]), np.array([high]))[0])
     positive, negative = PHRASES.get(feature, (f"prefers more {feature}", f"prefers less {feature}"))
+    phrase = positive if per_std > 0 else negative if per_std < 0 else ""
     if certainty == UNCERTAIN:
-        text = f"{feature}: cannot tell (interval {low:+.2f} to {high:+.2f} covers 0)"
-    elif per_std == 0 and certainty == NO_INTERVAL:
+        phrase, text = "", f"{feature}: cannot tell (interval {low:+.2f} to {high:+.2f} covers 0)"
+    elif not phrase:
         text = f"{feature}: no preference found (weight 0, no interval)"
     else:
-        text = f"{positive if per_std > 0 else negative} ({SURE[certainty]})"
-    return Statement(feature, text, certainty, float(per_std), float(low), float(high))
+        text = f"{phrase} ({SURE[certainty]})"
+    return Statement(feature, text, phrase, certainty, float(per_std), float(low), float(high))
 
 
 def fit_statements(fit: Mapping) -> list[Statement]:
@@ -93,12 +97,12 @@ def describe_player(player: str, fit: Mapping, *, top: int = 5) -> dict:
     if strokes is not None:
         what += f", {strokes} strokes fitted"
     if clear:
-        said = "; ".join(s.text for s in clear[:top])
-        more = f" ({len(clear) - top} more clear)" if len(clear) > top else ""
-        sentence = f"{player} ({what}): {said}{more}."
+        said = "; ".join(s.phrase for s in clear[:top])
+        more = f"; and {len(clear) - top} more" if len(clear) > top else ""
+        sentence = f"{player} ({what}) — clear ({SURE[CLEAR].split(': ')[1]}): {said}{more}."
     elif directional:
-        said = "; ".join(s.text for s in directional[:top])
-        sentence = f"{player} ({what}): {said}."
+        said = "; ".join(s.phrase for s in directional[:top])
+        sentence = f"{player} ({what}) — {SURE[NO_INTERVAL]}: {said}."
     else:
         sentence = f"{player} ({what}): the data cannot tell any preference apart from 0."
     if unsure:
