@@ -20,9 +20,19 @@ from pathlib import Path
 
 import pingpong_irl as pp
 from pingpong_irl.irl import make_estimator
-from pingpong_irl.report import (availability_figure, build_report, cell_map_figure, coassignment_figure,
-                                 example_rallies, horizon_figure, rally_figure, save_png, skill_figure,
-                                 style_map_figure, weights_figure)
+from pingpong_irl.report import (
+    availability_figure,
+    build_report,
+    cell_map_figure,
+    coassignment_figure,
+    example_rallies,
+    horizon_figure,
+    rally_figure,
+    save_png,
+    skill_figure,
+    style_map_figure,
+    weights_figure,
+)
 from pingpong_irl.report.browser import find_chromium, render
 from pingpong_irl.report.fits import receiver_hand
 from pingpong_irl.sim import builtin_scenario

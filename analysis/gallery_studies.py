@@ -139,7 +139,7 @@ def style_study(player_fits: dict[str, dict], seed: int = 0, draws: int = 4000, 
         clusters[name] = {f: {"per_std": float(v), "raw": None, "ci": None} for f, v in mean.items()}
     together = (resp @ resp.T).clip(0, 1)
     np.fill_diagonal(together, 1.0)  # a player always shares its own cluster
-    return {"n_clusters": len(used), "assignments": {p: used[k] for p, k in zip(table.index, labels)},
+    return {"n_clusters": len(used), "assignments": {p: used[k] for p, k in zip(table.index, labels, strict=True)},
             "coassignment": {"players": list(table.index), "matrix": together.tolist()},
             "clusters": clusters, "k_posterior": {int(k): float(v) for k, v in counts.items()},
             "diagnostics": {"method": "dpgmm", "features": list(table.columns), "components": int(points.shape[1]),

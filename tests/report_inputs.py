@@ -68,7 +68,7 @@ def horizons_result() -> dict:
     def block(best, loglik, reward, auc):
         return {"best_horizon": best, "by_horizon": [
             {"horizon": h, "heldout_loglik": ll, "heldout_loglik_ci": [ll - 0.05, ll + 0.05],
-             "reward_difference": rd, "auc": a} for h, ll, rd, a in zip((1, 2, 3), loglik, reward, auc)],
+             "reward_difference": rd, "auc": a} for h, ll, rd, a in zip((1, 2, 3), loglik, reward, auc, strict=True)],
             "feature_sets": {}, "diagnostics": {}}
     return {"all features": block(2, [-3.30, -3.22, -3.28], [0.10, 0.16, None], [0.62, 0.70, 0.66]),
             "without proxies": block(None, [-3.31, -3.30, -3.31], [0.05, 0.05, 0.04], [0.55, 0.56, 0.55])}

@@ -16,7 +16,7 @@ LAYERS = (
     ("_version", "fileio", "scenarios"),  # the version, safe outputs, the built-in scenarios (data)
     ("table",),
     ("strokes",),
-    ("features", "windows"),
+    ("features", "windows", "players"),  # players: who plays in a stroke table (counts, handedness)
     ("ballistics",),
     ("sim", "loaders"),
     ("irl",),

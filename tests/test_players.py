@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
-from conftest import make_strokes
 
 from pingpong_irl.players import player_table, players_summary
 from pingpong_irl.strokes import validate_strokes
+
+from conftest import make_strokes
 
 
 def _table():

@@ -39,7 +39,7 @@ def test_the_page_embeds_every_figure_and_each_decodes(written):
     html = (out / "index.html").read_text(encoding="utf-8")
     images = IMG.findall(html)
     assert len(images) == len(report.figures) == len(list((out / "figures").glob("*.png")))
-    for encoded, figure in zip(images, report.figures):
+    for encoded, figure in zip(images, report.figures, strict=True):
         data = base64.b64decode(encoded)
         assert data == (out / figure.file_name).read_bytes()
         assert decode_png(data).size > 0

@@ -6,14 +6,23 @@ import matplotlib.colors as mcolors
 import numpy as np
 import pandas as pd
 import pytest
-from report_inputs import (classify_result, cluster_result, decode_png, fit_dict, horizons_result, sample_fits,
-                           simulated)
+from report_inputs import classify_result, cluster_result, decode_png, fit_dict, horizons_result, sample_fits, simulated
 
 from pingpong_irl.errors import ReportError
 from pingpong_irl.features import compute_features
-from pingpong_irl.report import (availability_figure, cell_map_figure, coassignment_figure, example_rallies,
-                                 horizon_figure, png_bytes, rally_figure, save_png, skill_figure, style_map_figure,
-                                 weights_figure)
+from pingpong_irl.report import (
+    availability_figure,
+    cell_map_figure,
+    coassignment_figure,
+    example_rallies,
+    horizon_figure,
+    png_bytes,
+    rally_figure,
+    save_png,
+    skill_figure,
+    style_map_figure,
+    weights_figure,
+)
 from pingpong_irl.report.style import OKABE_ITO
 
 
@@ -39,14 +48,14 @@ def test_a_weight_whose_interval_covers_zero_is_hollow_and_grey(tmp_path):
     fit = fit_dict({"ball_speed": (0.5, 0.2, 0.8), "edge_side": (0.3, -0.1, 0.7), "smash": (-0.2, None, None)})
     fig = weights_figure({"p": {"RE": fit}})
     ax = fig.axes[0]
-    rows = dict(zip([t.get_text() for t in ax.get_yticklabels()], ax.get_yticks()))
+    rows = dict(zip([t.get_text() for t in ax.get_yticklabels()], ax.get_yticks(), strict=True))
     markers = {(float(line.get_xdata()[0]), float(line.get_ydata()[0])): line.get_markerfacecolor()
                for line in ax.lines if line.get_marker() == "o" and len(line.get_xdata())}
     assert mcolors.to_hex(markers[(0.5, rows["ball_speed [m/s]"])]) == OKABE_ITO[0].lower()
     assert mcolors.to_hex(markers[(0.3, rows["edge_side [m]"])]) == "#ffffff"
     assert mcolors.to_hex(markers[(-0.2, rows["smash [1]"])]) == "#ffffff"
     bars = {round(float(seg[0][1]), 6): mcolors.to_hex(c) for coll in ax.collections
-            for seg, c in zip(coll.get_segments(), coll.get_colors())}
+            for seg, c in zip(coll.get_segments(), coll.get_colors(), strict=True)}
     assert bars[round(rows["edge_side [m]"], 6)] == "#999999"
     assert bars[round(rows["ball_speed [m/s]"], 6)] == OKABE_ITO[0].lower()
     assert round(rows["smash [1]"], 6) not in bars  # no interval: no bar
@@ -123,7 +132,7 @@ def test_horizon_curves_leave_out_values_the_study_did_not_compute(tmp_path):
 
 def test_a_single_horizon_block_draws_one_line_per_panel():
     fig = horizon_figure(horizons_result()["all features"])
-    assert [len([l for l in ax.lines if l.get_label() == "all features"]) for ax in fig.axes[:3]] == [1, 1, 1]
+    assert [len([line for line in ax.lines if line.get_label() == "all features"]) for ax in fig.axes[:3]] == [1, 1, 1]
 
 
 def test_skill_figure_marks_the_threshold_and_the_predicted_class(tmp_path):
@@ -152,7 +161,7 @@ def test_coassignment_orders_players_by_map_cluster(tmp_path):
 def test_style_map_places_players_by_the_principal_components_of_their_weights(tmp_path):
     names = ["ball_speed", "edge_side", "smash"]
     rng = np.random.default_rng(0)
-    weights = {p: dict(zip(names, rng.normal(size=3))) for p in ("a1", "a2", "b1", "b2")}
+    weights = {p: dict(zip(names, rng.normal(size=3), strict=True)) for p in ("a1", "a2", "b1", "b2")}
     fits = {p: fit_dict({n: (v, None, None) for n, v in w.items()}) for p, w in weights.items()}
     result = cluster_result(tuple(weights))
     fig = style_map_figure(fits, result["assignments"], k_posterior=result["k_posterior"])
@@ -181,8 +190,8 @@ def test_rally_from_strokes_draws_every_hit_and_bounce(tmp_path):
     fig = rally_figure(strokes, match, rally)
     assert_image(fig, tmp_path, "rally_strokes")
     top = fig.axes[0]
-    hits = [l for l in top.lines if l.get_marker() == "o" and len(l.get_xdata()) == 1]
-    bounces = [l for l in top.lines if l.get_marker() == "x"]
+    hits = [line for line in top.lines if line.get_marker() == "o" and len(line.get_xdata()) == 1]
+    bounces = [line for line in top.lines if line.get_marker() == "x"]
     assert len(hits) == len(rows)
     assert len(bounces) == int(rows["bounce_x"].notna().sum())
 
@@ -194,11 +203,11 @@ def test_rally_from_tracks_draws_the_track_in_the_project_frame(tmp_path):
     assert_image(fig, tmp_path, "rally_track")
     own = tracks[(tracks["match_id"] == match) & (tracks["rally_id"] == rally)]
     top, side = fig.axes[:2]
-    drawn = np.concatenate([l.get_xydata() for l in top.lines if l.get_marker() in ("None", "") and
-                            len(l.get_xdata()) > 5])
+    drawn = np.concatenate([line.get_xydata() for line in top.lines if line.get_marker() in ("None", "") and
+                            len(line.get_xdata()) > 5])
     expected = np.column_stack([own["Y"], -own["X"]])  # x = Y, y = −X
     assert {tuple(p) for p in np.round(expected, 9)} <= {tuple(p) for p in np.round(drawn, 9)}
-    heights = np.concatenate([l.get_ydata() for l in side.lines if len(l.get_xdata()) > 5])
+    heights = np.concatenate([line.get_ydata() for line in side.lines if len(line.get_xdata()) > 5])
     assert np.isclose(heights.max(), own["Z"].max())
 
 

@@ -7,8 +7,16 @@ import pytest
 from report_inputs import cluster_result, fit_dict, horizons_result
 
 from pingpong_irl.errors import ReportError
-from pingpong_irl.report.shapes import (CLEAR, NO_INTERVAL, UNCERTAIN, cell_grid, cluster_parts, horizon_blocks,
-                                        interval_status, weight_frame)
+from pingpong_irl.report.shapes import (
+    CLEAR,
+    NO_INTERVAL,
+    UNCERTAIN,
+    cell_grid,
+    cluster_parts,
+    horizon_blocks,
+    interval_status,
+    weight_frame,
+)
 
 
 def test_interval_status_excludes_covers_or_is_missing():

@@ -7,7 +7,7 @@ from report_inputs import fit_dict
 
 from pingpong_irl.features import FEATURE_NAMES
 from pingpong_irl.report.shapes import CLEAR, NO_INTERVAL, UNCERTAIN
-from pingpong_irl.report.words import (PHRASES, data_limits, describe_player, feature_statement, fit_statements)
+from pingpong_irl.report.words import PHRASES, data_limits, describe_player, feature_statement, fit_statements
 
 
 def test_every_documented_feature_has_words_for_both_signs():

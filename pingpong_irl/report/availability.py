@@ -65,7 +65,7 @@ def availability_figure(reports: Mapping[str, Mapping], *, title: str | None = N
         bars.barh(y, [c for _, _, c in dropped], color=OKABE_ITO[5])
         bars.set_yticks(y, [_wrap(f"{n}: {r}") for n, r, _ in dropped], fontsize=7.5)
         bars.invert_yaxis()
-        for yi, (_, _, count) in zip(y, dropped):
+        for yi, (_, _, count) in zip(y, dropped, strict=True):
             bars.annotate(f"{count}", (count, yi), xytext=(3, 0), textcoords="offset points", va="center",
                           fontsize=7.5)
     else:

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-import numpy as np
 import matplotlib
+import numpy as np
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
@@ -50,7 +50,7 @@ def cell_map_figure(fits: Mapping[str, Mapping], *, handedness: Mapping[str, str
     nrows = -(-len(grids) // ncols)
     fig, axes = new_figure(2.75 * ncols + 0.9, 3.5 * nrows + 0.3, ncols=ncols, nrows=nrows, squeeze=False)
     image = None
-    for ax, (label, (values, status)) in zip(axes.flat, grids.items()):
+    for ax, (label, (values, status)) in zip(axes.flat, grids.items(), strict=False):
         hand = (handedness or {}).get(label) or "right"
         image = draw_half(ax, values, status, norm, hand)
         ax.set_title(f"{label}\n(for a {hand}-handed receiver)", fontsize=9.5)

@@ -83,7 +83,7 @@ def style_map_figure(player_fits: Mapping[str, Mapping], assignments: Mapping[st
         pick = np.array([clusters[p] == cluster for p in table.index])
         ax.scatter(xy[pick, 0], xy[pick, 1], s=55, color=colour, edgecolor="black", linewidth=0.5,
                    label=f"cluster {cluster}", zorder=3)
-    for (x, y), player in zip(xy, table.index):
+    for (x, y), player in zip(xy, table.index, strict=True):
         ax.annotate(player, (x, y), xytext=(4, 4), textcoords="offset points", fontsize=8)
     share = pca.explained_variance_ratio_ * 100
     ax.set_xlabel(f"style axis 1: PC1 of per-std weights ({share[0]:.0f} % of variance) [reward units / std]")

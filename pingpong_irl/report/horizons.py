@@ -35,7 +35,7 @@ def horizon_figure(result: Mapping, *, title: str | None = None) -> Figure:
         frame, best = block["frame"], block["best_horizon"]
         h = frame["horizon"].to_numpy(dtype=float)
         offset = (list(blocks).index(name) - (len(blocks) - 1) / 2) * 0.05 if many else 0.0
-        for ax, (column, _) in zip(axes, PANELS):
+        for ax, (column, _) in zip(axes, PANELS, strict=True):
             y = frame[column].to_numpy(dtype=float)
             keep = np.isfinite(y)
             if not keep.any():
@@ -49,7 +49,7 @@ def horizon_figure(result: Mapping, *, title: str | None = None) -> Figure:
             if best is not None and np.any(h[keep] == best):
                 ax.plot([best + offset], y[h == best], marker="*", markersize=14, color=colours[name],
                         markeredgecolor="black", linestyle="none", zorder=5)
-    for ax, (column, label) in zip(axes, PANELS):
+    for ax, (column, label) in zip(axes, PANELS, strict=True):
         ax.set_xlabel("planning horizon H [own shots]")
         ax.set_ylabel(label)
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
@@ -60,7 +60,7 @@ def horizon_figure(result: Mapping, *, title: str | None = None) -> Figure:
             ax.text(0.5, 0.5, "not computed", transform=ax.transAxes, ha="center", va="center", color="#777777")
     found = {}
     for ax in axes:
-        for handle, label in zip(*ax.get_legend_handles_labels()):
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
             found.setdefault(label, handle)
     handles = list(found.values())
     handles.append(Line2D([], [], marker="*", markersize=12, color="#777777", markeredgecolor="black",

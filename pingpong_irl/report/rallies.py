@@ -67,10 +67,10 @@ def rally_figure(strokes: pd.DataFrame, match_id: str, rally_id: str, tracks: pd
     _draw_table_side(side)
     hitter = rows["hitter"].astype(str).to_numpy()
     if track is not None:
-        for piece, player in zip(_pieces(track, rows["t_hit"].to_numpy(dtype=float)), hitter):
+        for piece, player in zip(_pieces(track, rows["t_hit"].to_numpy(dtype=float)), hitter, strict=True):
             top.plot(piece["x"], piece["y"], color=colours[player], linewidth=1.4)
             side.plot(piece["x"], piece["z"], color=colours[player], linewidth=1.4)
-    for (_, stroke), player in zip(rows.iterrows(), hitter):
+    for (_, stroke), player in zip(rows.iterrows(), hitter, strict=True):
         _draw_stroke(top, side, stroke, colours[player], segment=track is None)
     how = "ball track" if track is not None else "strokes: straight hit → bounce segments (flight not recorded)"
     handles = [Line2D([], [], color=c, linewidth=2, label=p) for p, c in colours.items()]
@@ -173,4 +173,4 @@ def _pieces(track: pd.DataFrame, t_hit: np.ndarray) -> list[pd.DataFrame]:
     bounds = np.searchsorted(t, t_hit, side="left")
     bounds[0] = 0
     ends = np.append(bounds[1:] + 1, len(t))
-    return [track.iloc[start:end] for start, end in zip(bounds, ends)]
+    return [track.iloc[start:end] for start, end in zip(bounds, ends, strict=True)]

@@ -48,7 +48,7 @@ def weight_frame(fit: Mapping[str, Any], where: str = "fit") -> pd.DataFrame:
 
 
 def interval_status(low: np.ndarray, high: np.ndarray) -> np.ndarray:
-    """Give :data:`CLEAR` where [low, high] excludes 0, :data:`UNCERTAIN` where it covers 0, else :data:`NO_INTERVAL`."""
+    """Give CLEAR where [low, high] excludes 0, UNCERTAIN where it covers 0, else NO_INTERVAL (see above)."""
     low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
     known = np.isfinite(low) & np.isfinite(high)
     excludes = known & ((low > 0) | (high < 0))

@@ -27,7 +27,7 @@ def skill_figure(result: Mapping, *, score_axis: str = SCORE_AXIS, title: str | 
     frame = skill_frame(result).sort_values("score")
     fig, ax = new_figure(7.5, 1.3 + 0.32 * len(frame))
     y = np.arange(len(frame))
-    for row, (player, entry) in zip(y, frame.iterrows()):
+    for row, (_, entry) in zip(y, frame.iterrows(), strict=True):
         colour = LABEL_COLOURS.get(entry["label"], UNCERTAIN)
         if np.isfinite(entry["low"]) and np.isfinite(entry["high"]):
             ax.hlines(row, entry["low"], entry["high"], color=colour, linewidth=2.0, alpha=0.8)

@@ -46,8 +46,8 @@ def weights_figure(fits: Mapping[str, Mapping[str, Mapping]], *, features: Seque
     rows = np.arange(len(names))[::-1]  # the first feature on top
     step = 0.7 / max(len(players), 1)
     offsets = (np.arange(len(players)) - (len(players) - 1) / 2.0) * step
-    for ax, method in zip(axes[0], methods):
-        for offset, player in zip(offsets, players):
+    for ax, method in zip(axes[0], methods, strict=True):
+        for offset, player in zip(offsets, players, strict=True):
             frame = frames.get((player, method))
             if frame is None:
                 continue
