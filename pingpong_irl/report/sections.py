@@ -42,10 +42,11 @@ def preferences_section(player_fits: Mapping[str, dict], group_fits: Mapping[str
     """Give what each player prefers in words, the weights figures, the table-cell maps and the weights table."""
     bullets = [describe_player(player, fit)["sentence"] for player, fit in player_fits.items()]
     bullets += [describe_player("experts against novices", fit)["sentence"] for fit in group_fits.values()]
+    how_sure = (f"with {settings['bootstrap']} rally-bootstrap resamples for the 95 % intervals. A preference is "
+                f"called clear when its interval excludes 0; otherwise the data cannot tell its sign."
+                if settings["bootstrap"] else "without bootstrap: no intervals, so how sure each weight is is unknown.")
     paragraphs = [f"Each player's reward is fitted alone with relative-entropy IRL (sampled alternatives, horizon "
-                  f"{settings['horizon']}), with {settings['bootstrap']} rally-bootstrap resamples for the 95 % "
-                  f"intervals. A preference is called clear when its interval excludes 0; otherwise the data "
-                  f"cannot tell its sign."]
+                  f"{settings['horizon']}), {how_sure}"]
     figures = []
     label = f"RE, H = {settings['horizon']}"
     players = list(player_fits)
