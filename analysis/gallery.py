@@ -84,7 +84,7 @@ def main() -> None:
         "tt3d loader on simulated tracks": tt3d_report.to_dict(),
     }
 
-    rally = example_rallies(strokes, 1)[0]
+    rally = example_rallies(strokes, 2)[1]  # the long one: more strokes to see
     figures = {
         "weights": weights_figure({p: {"RE, H = 1": f} for p, f in fits.items()}),
         "weights_methods": weights_figure({"experts vs naive": group}),

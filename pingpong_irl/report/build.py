@@ -70,7 +70,8 @@ def build_report(strokes: pd.DataFrame, *, name: str = "strokes", experts: Seque
     if experts and novices and set(experts) & set(novices):
         raise ReportError(f"--novices: player '{sorted(set(experts) & set(novices))[0]}' is also in --experts; "
                           f"expected disjoint groups.")
-    settings = {"horizon": int(horizon), "bootstrap": int(bootstrap), "random_state": int(random_state)}
+    settings = {"horizon": int(horizon), "bootstrap": int(bootstrap), "random_state": int(random_state),
+                "experts": experts, "novices": novices}
     table = player_table(strokes)
     roles = {p: "expert" for p in experts or ()} | {p: "novice" for p in novices or ()}
     if experts and not novices:
@@ -106,7 +107,8 @@ def build_report(strokes: pd.DataFrame, *, name: str = "strokes", experts: Seque
                 "matches": summary["matches"], "players": len(table)}
     html = render_page(title=f"Feature preference report — {name}", overview=overview, sections=page_sections,
                        limits=limits, footer=f"pingpong-irl {__version__}; settings: "
-                                             + ", ".join(f"{k} {v}" for k, v in settings.items()))
+                                             + ", ".join(f"{k} {v}" for k, v in settings.items() if v is not None
+                                                         and not isinstance(v, list)))
     figures = tuple(f for s in page_sections for f in s.get("figures", []))
     data = {"source": name, "players": summary, "roles": roles, "fits": player_fits, "group_fits": group_fits,
             "not_fitted": not_fitted, "group_not_fitted": group_failed,

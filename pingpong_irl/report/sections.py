@@ -41,7 +41,8 @@ def preferences_section(player_fits: Mapping[str, dict], group_fits: Mapping[str
                         hands: Mapping[str, str | None], settings: Mapping) -> dict:
     """Give what each player prefers in words, the weights figures, the table-cell maps and the weights table."""
     bullets = [describe_player(player, fit)["sentence"] for player, fit in player_fits.items()]
-    bullets += [describe_player("experts against novices", fit)["sentence"] for fit in group_fits.values()]
+    against = "experts against novices" if settings.get("novices") else "experts against every other player"
+    bullets += [describe_player(against, fit)["sentence"] for fit in group_fits.values()]
     how_sure = (f"with {settings['bootstrap']} rally-bootstrap resamples for the 95 % intervals. A preference is "
                 f"called clear when its interval excludes 0; otherwise the data cannot tell its sign."
                 if settings["bootstrap"] else "without bootstrap: no intervals, so how sure each weight is is unknown.")
@@ -58,7 +59,7 @@ def preferences_section(player_fits: Mapping[str, dict], group_fits: Mapping[str
         figures.append(PageFigure.of(name, f"Reward weights per feature std with 95 % intervals: {', '.join(chunk)}. "
                                            f"Hollow grey: the interval covers 0 (cannot tell).", weights_figure(fits)))
     if group_fits:
-        figures.append(PageFigure.of("weights_experts", "The experts together against the novices, per method "
+        figures.append(PageFigure.of("weights_experts", f"The {against}, per method "
                                      "(weights per feature std, 95 % intervals).",
                                      weights_figure({"experts": dict(group_fits)})))
     cell_fits = {p: f for p, f in player_fits.items() if _has_cells(f)}
