@@ -162,7 +162,10 @@ def _gallery(seed, strokes, styles, skill, horizons, clusters, rally, tt3d_repor
         "## Horizon curves",
         "",
         "Picked horizon per feature set (null: not distinguishable): "
-        + ", ".join(f"{k}: {v if v is not None else 'none'}" for k, v in picks.items()) + ".",
+        + ", ".join(f"{k}: {v if v is not None else 'none'}" for k, v in picks.items()) + ". "
+        "On this scenario the held-out likelihood of RE is a diagnostic, not a measurement of planning depth:",
+        "its lead at longer horizons comes largely from the continuation model (see the README on held-out",
+        "likelihood and the demo).",
         "",
         "![horizons](figures/horizons.png)",
         "",
