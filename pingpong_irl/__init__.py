@@ -11,6 +11,7 @@ from .errors import (
     LoaderError,
     OutputError,
     PingPongIRLError,
+    ReportError,
     ScenarioError,
     StrokeTableError,
 )
@@ -66,7 +67,7 @@ def __dir__() -> list[str]:
 __all__ = [
     "__version__",
     "PingPongIRLError", "StrokeTableError", "FeatureError", "ScenarioError", "LoaderError",
-    "FitError", "OutputError",
+    "FitError", "OutputError", "ReportError",
     "REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "OUTCOMES",
     "validate_strokes", "read_strokes", "write_strokes", "read_metadata", "credit_forced_errors",
     "FEATURES", "FEATURE_NAMES", "CELL_FEATURES", "FeatureInfo", "StrokeFeatures",
