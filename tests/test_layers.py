@@ -17,7 +17,7 @@ LAYERS = (
     # the declarative parameter checks
     ("table",),
     ("strokes",),
-    ("features", "windows"),
+    ("features", "windows", "players"),  # players: who plays in a stroke table (counts, handedness)
     ("ballistics",),
     ("sim", "loaders"),
     ("irl",),
