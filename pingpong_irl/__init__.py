@@ -3,13 +3,7 @@
 The public API is re-exported here; see the README for a tour.
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("pingpong-irl")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0"
-
+from ._version import __version__
 from .errors import (FeatureError, FitError, FitWarning, LoaderError, OutputError, PingPongIRLError,
                      ScenarioError, StrokeTableError)
 from .features import (CELL_FEATURES, FEATURE_NAMES, FEATURES, FeatureInfo, StrokeFeatures,
@@ -23,7 +17,7 @@ from .table import half_turn, to_hitter_frame
 _LAZY = {
     **{name: ".irl" for name in ("IRLResult", "MaxMarginGameIRL", "MaxMarginStateIRL", "RelativeEntropyIRL",
                                  "reward_cosine", "stroke_states")},
-    **{name: ".irl.windows" for name in ("window_means", "window_members", "window_table")},
+    **{name: ".windows" for name in ("window_means", "window_members", "window_table")},
     **{name: ".loaders" for name in ("LoadReport", "LoadResult", "fetch_lyon", "fetch_openttgames", "fetch_palsim",
                                      "fetch_sony_ace", "fetch_tt3d", "load", "load_lyon", "load_openttgames",
                                      "load_palsim", "load_sony_ace", "load_tt3d")},

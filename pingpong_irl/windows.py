@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..errors import FitError
-from ..strokes import ID_COLUMNS
+from .errors import FitError
+from .strokes import ID_COLUMNS, rally_codes
 
 
 def window_members(strokes: pd.DataFrame, horizon: int) -> np.ndarray:
@@ -28,7 +28,7 @@ def window_members(strokes: pd.DataFrame, horizon: int) -> np.ndarray:
     members[:, 0] = np.arange(n)
     if n == 0 or horizon == 1:
         return members
-    later = rally_neighbours(strokes, tuple(range(2, 2 * horizon, 2)))
+    later = rally_offset_rows(strokes, tuple(range(2, 2 * horizon, 2)))
     hitter = pd.factorize(strokes["hitter"])[0]
     alive = np.ones(n, dtype=bool)
     for i in range(1, horizon):  # a loop over the horizon, not over strokes
@@ -38,7 +38,7 @@ def window_members(strokes: pd.DataFrame, horizon: int) -> np.ndarray:
     return members
 
 
-def rally_neighbours(strokes: pd.DataFrame, offsets: tuple[int, ...]) -> np.ndarray:
+def rally_offset_rows(strokes: pd.DataFrame, offsets: tuple[int, ...]) -> np.ndarray:
     """Give an (n, len(offsets)) array of the rows of strokes t+offset in each stroke's rally, −1 if absent.
 
     Stroke t+offset is the stroke of the same match and rally whose ``stroke_index`` is
@@ -49,9 +49,7 @@ def rally_neighbours(strokes: pd.DataFrame, offsets: tuple[int, ...]) -> np.ndar
     found_rows = np.full((n, len(offsets)), -1, dtype=np.int64)
     if n == 0 or not offsets:
         return found_rows
-    match = pd.factorize(strokes["match_id"])[0].astype(np.int64)
-    rally = pd.factorize(strokes["rally_id"])[0].astype(np.int64)
-    key = match * (int(rally.max()) + 1) + rally
+    key = rally_codes(strokes).astype(np.int64)
     index = strokes["stroke_index"].to_numpy(dtype=np.int64)
     # One sortable number per stroke, (rally, stroke_index), spaced so no offset reaches another rally.
     span = int(index.max()) + max(abs(k) for k in offsets) + 1
