@@ -28,10 +28,13 @@ class PlayerLikelihood:
     ``players`` (default: every player with sets, in order of appearance) fixes the
     order of the rows; a listed player without sets has log-likelihood 0 under every
     reward (no data). ``dtype`` float32 halves the memory traffic of the products;
-    the per-player sums are always accumulated in float64.
+    the per-player sums are always accumulated in float64. ``coarsening`` a raises each
+    player's likelihood to the power ζᵢ = a/(a + nᵢ) (nᵢ its sets): the coarsened
+    posterior of Miller & Dunson (2019), robust to players who differ a little from
+    their cluster's reward (each counts as at most about a shots); None: ζ = 1.
     """
 
-    def __init__(self, sets: CandidateSets, players=None, dtype=np.float64):
+    def __init__(self, sets: CandidateSets, players=None, dtype=np.float64, coarsening: float | None = None):
         self.players = tuple(sets.players if players is None else (str(p) for p in players))
         position = {p: i for i, p in enumerate(self.players)}
         unknown = sorted(set(sets.player) - set(position))
@@ -56,6 +59,9 @@ class PlayerLikelihood:
         np.add.at(self.observed, self.set_player, x[:, 0])
         self._starts = self.bounds[:-1][self.counts > 0]
         self._has = self.counts > 0
+        self.power = (np.ones(len(self.players)) if coarsening is None
+                      else float(coarsening) / (float(coarsening) + self.counts))
+        self.observed *= self.power[:, None]
 
     @property
     def n_players(self) -> int:
@@ -83,11 +89,11 @@ class PlayerLikelihood:
             rows = self.rows_of(i)
             both = shared if own is None else np.vstack([shared, own[i].astype(self.dtype)])
             p, log_z = self._softmax(both, i, m if gradient else 0)
-            out[i] -= log_z[:m].sum(axis=1)
+            out[i] -= self.power[i] * log_z[:m].sum(axis=1)
             if own is not None:
-                own_out[i] -= log_z[m:].sum(axis=1)
+                own_out[i] -= self.power[i] * log_z[m:].sum(axis=1)
             if gradient:
-                grad[i] -= p[:m].reshape(m, -1) @ self.flat[rows]
+                grad[i] -= self.power[i] * (p[:m].reshape(m, -1) @ self.flat[rows])
         if gradient and own is not None:
             return out, grad, own_out
         if gradient:
@@ -162,6 +168,7 @@ class PlayerLikelihood:
         new.counts = self.counts[players]
         new.bounds = np.concatenate([[0], np.cumsum(new.counts)])
         new.observed = self.observed[players]
+        new.power = self.power[players]
         new._starts = new.bounds[:-1][new.counts > 0]
         new._has = new.counts > 0
         return new
@@ -206,6 +213,6 @@ def laplace_proposals(likelihood: PlayerLikelihood, prior_scale: float) -> tuple
             p = np.exp(scores - logsumexp(scores, axis=1, keepdims=True))
             mean = np.einsum("sc,scd->sd", p, x)
             weighted = (x * p[..., None]).reshape(-1, d)
-            precision += weighted.T @ x.reshape(-1, d) - mean.T @ mean
+            precision += likelihood.power[i] * (weighted.T @ x.reshape(-1, d) - mean.T @ mean)
         chol[i] = np.linalg.cholesky(precision)
     return modes, chol
