@@ -17,14 +17,17 @@ shared feature scale. Three methods give a :class:`ClusterResult`:
 """
 
 from .crp import cluster_count_distribution, crp_log_prior, expected_clusters, sample_alpha
+from .dpgmm import DPGMMClustering
 from .dpm_irl import DPMIRL
+from .em import EMIRL
 from .likelihood import PlayerLikelihood, reference_log_likelihood
 from .mala import mala_step
 from .metrics import adjusted_rand_index, anid, split_rhat
 from .result import ClusterResult
+from .styles import METHODS, cluster_styles, make_clusterer
 
 __all__ = [
-    "DPMIRL", "ClusterResult", "PlayerLikelihood", "reference_log_likelihood",
+    "DPGMMClustering", "DPMIRL", "EMIRL", "ClusterResult", "METHODS", "cluster_styles", "make_clusterer", "PlayerLikelihood", "reference_log_likelihood",
     "cluster_count_distribution", "crp_log_prior", "expected_clusters", "sample_alpha", "mala_step",
     "adjusted_rand_index", "anid", "split_rhat",
 ]

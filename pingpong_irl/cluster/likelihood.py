@@ -194,25 +194,39 @@ def laplace_proposals(likelihood: PlayerLikelihood, prior_scale: float) -> tuple
     """Give each player's own posterior mode (P, d) and the Cholesky factor (P, d, d) of its precision.
 
     The Laplace approximation N(θ̂ᵢ, Hᵢ⁻¹) of player i's posterior alone, with
-    Hᵢ = Σ_s Cov_{p_s}(F_s) + I/σ²: the data-driven proposal of the sampler's birth moves.
+    Hᵢ = ζᵢ Σ_s Cov_{p_s}(F_s) + I/σ²: the data-driven proposal of the sampler's birth moves.
     """
-    p_count, d, c = likelihood.n_players, likelihood.d, likelihood.n_candidates
+    p_count, d = likelihood.n_players, likelihood.d
     modes = np.zeros((p_count, d))
     chol = np.zeros((p_count, d, d))
-    prior = np.eye(d) / float(prior_scale) ** 2
     for i in range(p_count):  # a loop over players: one fit each over its own sets
-        precision = prior.copy()
+        one = np.zeros(p_count)
+        one[i] = 1.0
         if likelihood.counts[i] > 0:
-            one = np.zeros(p_count)
-            one[i] = 1.0
             modes[i] = likelihood.fit_map(one, prior_scale)
-            x = likelihood.flat[likelihood.rows_of(i)].astype(float).reshape(-1, c, d)
-            scores = x @ modes[i]
-            if not likelihood.all_valid:
-                scores = scores + likelihood.mask[likelihood.bounds[i]:likelihood.bounds[i + 1]]
-            p = np.exp(scores - logsumexp(scores, axis=1, keepdims=True))
-            mean = np.einsum("sc,scd->sd", p, x)
-            weighted = (x * p[..., None]).reshape(-1, d)
-            precision += likelihood.power[i] * (weighted.T @ x.reshape(-1, d) - mean.T @ mean)
-        chol[i] = np.linalg.cholesky(precision)
+        chol[i] = np.linalg.cholesky(precision(likelihood, modes[i], one, prior_scale))
     return modes, chol
+
+
+def precision(likelihood: PlayerLikelihood, theta: np.ndarray, weights: np.ndarray, prior_scale: float) -> np.ndarray:
+    """Give the posterior precision −∇² [Σᵢ wᵢ Lᵢ(θ) − |θ|²/2σ²] at θ: Σᵢ wᵢ ζᵢ Σ_s Cov_{p_s}(F_s) + I/σ²."""
+    d, c = likelihood.d, likelihood.n_candidates
+    out = np.eye(d) / float(prior_scale) ** 2
+    for i in np.flatnonzero((np.asarray(weights) > 1e-12) & likelihood._has):  # a loop over players
+        x = likelihood.flat[likelihood.rows_of(i)].astype(float).reshape(-1, c, d)
+        scores = x @ theta
+        if not likelihood.all_valid:
+            scores = scores + likelihood.mask[likelihood.bounds[i]:likelihood.bounds[i + 1]]
+        p = np.exp(scores - logsumexp(scores, axis=1, keepdims=True))
+        mean = np.einsum("sc,scd->sd", p, x)
+        weighted = (x * p[..., None]).reshape(-1, d)
+        out += weights[i] * likelihood.power[i] * (weighted.T @ x.reshape(-1, d) - mean.T @ mean)
+    return out
+
+
+def laplace_samples(likelihood: PlayerLikelihood, weights: np.ndarray, prior_scale: float, n: int,
+                    rng: np.random.Generator, mode: np.ndarray | None = None) -> np.ndarray:
+    """Give (n, d) draws from the Laplace approximation of the posterior of one reward shared by weighted players."""
+    mode = likelihood.fit_map(weights, prior_scale) if mode is None else mode
+    chol = np.linalg.cholesky(precision(likelihood, mode, weights, prior_scale))
+    return mode + np.linalg.solve(chol.T, rng.standard_normal((likelihood.d, int(n)))).T

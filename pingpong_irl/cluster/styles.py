@@ -1,0 +1,55 @@
+"""One call from a stroke table to a style clustering: what ``pingpong-irl cluster`` runs."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from ..errors import FitError
+from ..irl import candidate_sets
+from .dpgmm import DPGMMClustering
+from .dpm_irl import DPMIRL
+from .em import EMIRL
+from .result import ClusterResult
+
+METHODS = {"dpgmm": DPGMMClustering, "dpm-irl": DPMIRL, "em": EMIRL}
+"""The clustering methods by their command-line names."""
+
+
+def make_clusterer(method: str, **params):
+    """Give an unfitted clusterer for ``method`` ('dpgmm', 'dpm-irl' or 'em') with ``params``."""
+    if method not in METHODS:
+        raise FitError(f"method: expected one of {', '.join(METHODS)}, got {method!r}.")
+    cls = METHODS[method]
+    unknown = sorted(set(params) - set(cls._get_param_names()))
+    if unknown:
+        raise FitError(f"{unknown[0]}: not a parameter of {cls.__name__}; expected one of "
+                       f"{', '.join(cls._get_param_names())}.")
+    return cls(**params)
+
+
+def cluster_styles(strokes: pd.DataFrame, method: str = "dpm-irl", players=None, baseline=None, horizon: int = 1, *,
+                   features=None, n_alternatives: int = 32, random_state=None, **params) -> ClusterResult:
+    """Cluster ``players`` (default: every hitter not in ``baseline``) by style; give the result.
+
+    The candidate sets are built once for all of them (:func:`pingpong_irl.irl.candidate_sets`,
+    the ``baseline`` players' strokes in the shared regression); ``params`` go to the method.
+    """
+    hitters = list(pd.unique(strokes["hitter"].astype(str)))
+    baseline_ids = [] if baseline is None else _ids(baseline)
+    chosen = [p for p in hitters if p not in baseline_ids] if players is None else _ids(players)
+    if len(chosen) < 2:
+        raise FitError(f"players: {len(chosen)} player(s) to cluster; expected at least two who hit in the table.")
+    clusterer = make_clusterer(method, random_state=random_state, **params)
+    sets = candidate_sets(strokes, chosen, horizon, baseline=baseline_ids, features=features,
+                          n_alternatives=n_alternatives, random_state=random_state)
+    result = clusterer.fit(sets, chosen).result_
+    diagnostics = {**result.diagnostics, "candidate_sets": {k: v for k, v in sets.diagnostics.items()
+                                                            if k != "alternatives"}}
+    return ClusterResult(result.method, result.labels, result.coassignment, result.k_posterior, result.weights,
+                         diagnostics, {**result.settings, "horizon": int(horizon)}, result.membership)
+
+
+def _ids(ids) -> list[str]:
+    if isinstance(ids, str):
+        return [p for p in (s.strip() for s in ids.split(",")) if p]
+    return [str(p) for p in ids]
