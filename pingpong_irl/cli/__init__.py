@@ -23,6 +23,7 @@ COMMANDS = (
     "load",
     "simulate",
     "infer",
+    "cluster",
     "demo",
 )
 """The subcommands' modules in this package, in the order ``--help`` lists them (a new command is one entry)."""

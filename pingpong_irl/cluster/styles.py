@@ -37,6 +37,14 @@ def cluster_styles(strokes: pd.DataFrame, method: str = "dpm-irl", players=None,
     hitters = list(pd.unique(strokes["hitter"].astype(str)))
     baseline_ids = [] if baseline is None else _ids(baseline)
     chosen = [p for p in hitters if p not in baseline_ids] if players is None else _ids(players)
+    for where, ids in (("baseline", baseline_ids), ("players", chosen)):
+        unknown = [p for p in ids if p not in hitters]
+        if unknown:
+            raise FitError(f"{where}: player '{unknown[0]}' hits no stroke in the stroke table; expected some of "
+                           f"{', '.join(sorted(hitters))}.")
+    both = sorted(set(baseline_ids) & set(chosen))
+    if both:
+        raise FitError(f"players, baseline: player '{both[0]}' is in both; expected disjoint lists.")
     if len(chosen) < 2:
         raise FitError(f"players: {len(chosen)} player(s) to cluster; expected at least two who hit in the table.")
     clusterer = make_clusterer(method, random_state=random_state, **params)
