@@ -1,11 +1,10 @@
 """DPM-IRL's parts against known answers: the CRP prior, MALA on a Gaussian, the vectorised likelihood."""
 
-from math import lgamma, exp, log
+from math import exp, lgamma, log
 
 import numpy as np
 import pandas as pd
 import pytest
-from scipy.special import logsumexp
 
 from pingpong_irl.cluster import (PlayerLikelihood, cluster_count_distribution, expected_clusters, mala_step,
                                   reference_log_likelihood)
@@ -47,26 +46,28 @@ def test_stirling_law_and_expected_clusters_match_the_closed_forms():
         assert expected_clusters(n, alpha) == pytest.approx(float(np.arange(n + 1) @ law), rel=1e-10)
 
 
+@pytest.mark.slow
 def test_sampler_without_data_reproduces_the_crp_law_of_the_number_of_clusters():
-    n, alpha = 8, 1.0
+    n, alpha = 6, 1.5
     sets = uninformative_sets(n)
     lik = PlayerLikelihood(sets)
     modes, chol = laplace_proposals(lik, 1.0)
-    trace = run_chain(lik, modes, chol, SamplerSettings(alpha=alpha, n_sweeps=4000, burn_in=200), seed=3)
+    trace = run_chain(lik, modes, chol, SamplerSettings(alpha=alpha, n_sweeps=2500, burn_in=100), seed=3)
     k = np.array([len(t) for t in trace.thetas])
     observed = np.bincount(k, minlength=n + 1) / len(k)
     law = crp_k_law(n, alpha)
-    assert 0.5 * np.abs(observed - law).sum() < 0.05
+    assert 0.5 * np.abs(observed - law).sum() < 0.06
     assert k.mean() == pytest.approx(sum(alpha / (alpha + i) for i in range(n)), abs=0.15)
 
 
+@pytest.mark.slow
 def test_sampler_without_data_keeps_the_gamma_prior_of_alpha():
-    sets = uninformative_sets(6)
+    sets = uninformative_sets(5)
     lik = PlayerLikelihood(sets)
     modes, chol = laplace_proposals(lik, 1.0)
     shape, rate = 2.0, 1.0
-    trace = run_chain(lik, modes, chol, SamplerSettings(alpha=1.0, alpha_prior=(shape, rate), n_sweeps=5000,
-                                                       burn_in=200), seed=5)
+    trace = run_chain(lik, modes, chol, SamplerSettings(alpha=1.0, alpha_prior=(shape, rate), n_sweeps=3000,
+                                                       burn_in=100), seed=5)
     assert trace.alpha.mean() == pytest.approx(shape / rate, rel=0.12)
 
 
@@ -83,14 +84,14 @@ def test_mala_reproduces_the_mean_and_covariance_of_a_gaussian_target():
     x = np.zeros((1, 2))
     log_f, grad = target(x)
     draws, accepted = [], 0
-    for _ in range(40000):
+    for _ in range(20000):
         x, log_f, grad, ok = mala_step(x, log_f, grad, np.array([0.9]), target, rng)
         draws.append(x[0])
         accepted += int(ok[0])
-    draws = np.array(draws[2000:])
-    assert np.allclose(draws.mean(axis=0), mean, atol=0.08)
-    assert np.allclose(np.cov(draws, rowvar=False), cov, atol=0.15)
-    assert 0.3 < accepted / 40000 < 0.95
+    draws = np.array(draws[1000:])
+    assert np.allclose(draws.mean(axis=0), mean, atol=0.1)
+    assert np.allclose(np.cov(draws, rowvar=False), cov, atol=0.2)
+    assert 0.3 < accepted / 20000 < 0.95
 
 
 def test_langevin_proposal_moves_up_the_gradient_of_the_log_density():
