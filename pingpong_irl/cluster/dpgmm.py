@@ -3,12 +3,17 @@
 Each player is summarised by one vector and the covariance of its estimation noise
 (``representation``):
 
-* "weights" (default): its reward fitted on its own candidate sets, the posterior mode
+* "features" (default): its mean observed features, noise their covariance / n;
+* "weights": its reward fitted on its own candidate sets, the posterior mode
   of the conditional RE likelihood under the N(0, σ²I) prior (RE's dual with the
   Gaussian prior in place of the ε box), noise the inverse Hessian there;
 * "re": :class:`~pingpong_irl.irl.RelativeEntropyIRL` fitted on its own sets (Hoeffding
-  ε), noise the diagonal of its bootstrap interval widths;
-* "features": its mean observed features, noise their covariance / n.
+  ε), noise the diagonal of its bootstrap interval widths.
+
+Measured on four simulated style scenarios (``docs/clustering.md``), per-player weights
+at 100–400 shots are too noisy for the mixture in any projection tried, while mean
+features projected onto 3 noise-adjusted components recover every scenario's styles:
+hence the defaults.
 
 scikit-learn's :class:`~sklearn.mixture.BayesianGaussianMixture` with a Dirichlet-process
 prior then groups the vectors. A few dozen players in 20 dimensions is too little for
@@ -17,7 +22,7 @@ it: over the raw vectors it places components on noise (measured in
 the directions in which the players differ most relative to their own estimation noise
 (the generalised eigenvectors of the between-player covariance against the mean noise
 covariance, the maximum noise fraction transform of Green et al. 1988), keeping
-``n_components`` of them ("auto": those whose ratio exceeds the Marchenko–Pastur edge
+``n_components`` of them (default 3; "auto": those whose ratio exceeds the Marchenko–Pastur edge
 (1 + √(d/P))² of pure noise); "pca" uses plain principal components, None the raw
 vectors. ``noise_prior`` gives every component a covariance prior of unit noise in that
 space with ``prior_strength`` × P pseudo-observations (no cluster narrower than the noise).
@@ -86,7 +91,7 @@ def player_vectors(sets, players, representation: str = "weights", prior_scale: 
 class DPGMMClustering(BaseEstimator):
     """DP-GMM over per-player vectors (see the module docstring)."""
 
-    def __init__(self, representation="weights", reduce="noise-adjusted", n_components="auto",
+    def __init__(self, representation="features", reduce="noise-adjusted", n_components=3,
                  covariance_type="spherical", noise_prior=False, prior_strength=1.0, max_clusters=10,
                  weight_concentration_prior=1.0, bootstrap=20, n_init=5, prior_scale=1.0, coarsening=100.0,
                  random_state=None):

@@ -1,0 +1,280 @@
+"""Regenerate docs/clustering.md: style clustering on simulated style groups and on Sony Ace.
+
+Simulates three style scenarios once (kept outside the repository, in --data), builds
+their candidate sets and measures, per method, the number of clusters found, the
+adjusted Rand index and the aNID against the true styles:
+
+* the DP-GMM variants (raw vectors against reduced ones, mean features against weights);
+* DPM-IRL with and without the coarsened likelihood, and the EM baseline;
+* all three as the strokes per player shrink (400, 200, 100, 50), rallies subsampled;
+* the Sony Ace humans and robot (``../shared/data`` or $PINGPONG_IRL_DATA), as they come out.
+
+With --bench, the speed figures of a ``benchmarks/cluster.py`` run (its JSON) are added.
+
+    python analysis/cluster_study.py [--data DIR] [--bench cluster.json] [--out docs/clustering.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+import tomllib
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pingpong_irl.cluster import DPGMMClustering, DPMIRL, EMIRL, adjusted_rand_index, anid
+from pingpong_irl.irl import candidate_sets
+from pingpong_irl.sim import load_scenario, parse_scenario, simulate
+from pingpong_irl.strokes import read_strokes, write_strokes
+from pingpong_irl.testing.styles import style_scenario
+
+REPO = Path(__file__).resolve().parents[1]
+SIZES = (400, 200, 100, 50)
+
+
+def scenarios(folder: Path) -> dict:
+    """Give {name: (strokes, groups, baseline)} for the three style scenarios, simulating what is not cached."""
+    styles_toml = REPO / "simulator" / "styles.toml"
+    made = {"styles.toml": (load_scenario(styles_toml),
+                            tomllib.loads(styles_toml.read_text())["meta"]["style_groups"], ["opponent", "random"])}
+    for name, (per, rallies, seed) in {"18 players, ~100 strokes": (6, 45, 3),
+                                       "12 players, ~400 strokes": (4, 180, 5)}.items():
+        data = style_scenario(per, rallies, seed=seed)
+        made[name] = (parse_scenario(data, name=name), data["meta"]["style_groups"], ["opponent", "random"])
+    out = {}
+    for name, (scenario, groups, baseline) in made.items():
+        path = folder / (name.replace(" ", "_").replace(",", "").replace("~", "") + ".parquet")
+        if not path.exists():
+            write_strokes(simulate(scenario, n_jobs=2).strokes, path, force=True)
+        out[name] = (read_strokes(path), groups, baseline)
+    return out
+
+
+def scores(result, groups) -> dict:
+    players = list(groups)
+    truth = [groups[p] for p in players]
+    labels = result.labels[players]
+    return {"K": result.n_clusters, "ARI": adjusted_rand_index(truth, labels), "aNID": anid(truth, labels)}
+
+
+def dpgmm_variants(sets, groups) -> list[dict]:
+    from sklearn.cluster import KMeans
+
+    players = list(groups)
+    means = np.stack([sets.candidates[sets.player == p, 0].mean(axis=0) for p in players])
+    km = KMeans(3, n_init=10, random_state=0).fit_predict(means)
+    rows = [{"variant": "k-means, K = 3 given, mean features (reference)", "K": 3,
+             "ARI": adjusted_rand_index([groups[p] for p in players], km),
+             "aNID": anid([groups[p] for p in players], km)}]
+    variants = {
+        "mean features, raw 20 dims, full covariance": dict(reduce=None, covariance_type="full"),
+        "weights, raw 20 dims, full covariance": dict(representation="weights", reduce=None, covariance_type="full"),
+        "weights, raw 20 dims, spherical, noise prior": dict(representation="weights", reduce=None,
+                                                             noise_prior=True),
+        "weights, PCA 3, spherical": dict(representation="weights", reduce="pca"),
+        "RE (Hoeffding ε) weights, noise-adjusted 3, spherical": dict(representation="re"),
+        "weights, noise-adjusted 3, spherical": dict(representation="weights"),
+        "weights, noise-adjusted (auto), spherical": dict(representation="weights", n_components="auto"),
+        "mean features, PCA 3, spherical": dict(reduce="pca"),
+        "mean features, noise-adjusted (auto), spherical": dict(n_components="auto"),
+        "mean features, noise-adjusted 3, spherical (default)": dict(),
+    }
+    for name, params in variants.items():
+        model = DPGMMClustering(random_state=0, **params).fit(sets, players)
+        rows.append({"variant": name, **scores(model.result_, groups),
+                     "dims": model.result_.diagnostics["dimensions"]})
+    return rows
+
+
+def dpm(sets, groups, sweeps, **params):
+    started = time.perf_counter()
+    result = DPMIRL(n_sweeps=sweeps, progress=False, random_state=0, **params).fit(sets, list(groups)).result_
+    d = result.diagnostics
+    return {**scores(result, groups), "P(K)": _k(result), "R̂ log post": d["rhat_log_posterior"],
+            "R̂ K": d["rhat_n_clusters"], "s": time.perf_counter() - started}
+
+
+def subsample(strokes, fraction: float, seed: int):
+    """Give the strokes of a random share ``fraction`` of every match's rallies."""
+    rng = np.random.default_rng(seed)
+    keys = strokes[["match_id", "rally_id"]].drop_duplicates()
+    keep = keys.groupby("match_id", observed=True, group_keys=False).apply(
+        lambda g: g.sample(max(1, int(round(fraction * len(g)))), random_state=int(rng.integers(2**31))))
+    marked = strokes.merge(keep.assign(_keep=True), on=["match_id", "rally_id"], how="left")
+    return strokes[marked["_keep"].fillna(False).to_numpy()].reset_index(drop=True)
+
+
+def _k(result) -> str:
+    p = result.k_posterior[result.k_posterior > 0.005]
+    return ", ".join(f"{int(k)}: {v:.2f}" for k, v in p.items())
+
+
+def table(rows: list[dict]) -> str:
+    frame = pd.DataFrame(rows)
+    fmt = {c: (lambda v: "-" if v is None or (isinstance(v, float) and np.isnan(v)) else
+               (f"{v:.2f}" if isinstance(v, float) else str(v))) for c in frame.columns}
+    head = "| " + " | ".join(frame.columns) + " |\n|" + "---|" * len(frame.columns) + "\n"
+    return head + "\n".join("| " + " | ".join(fmt[c](row[c]) for c in frame.columns) + " |"
+                            for _, row in frame.iterrows()) + "\n"
+
+
+def sony(data: Path, sweeps: int) -> str:
+    from pingpong_irl.loaders import load_sony_ace
+
+    path = data / "sony_ace" / "match_data.csv"
+    if not path.exists():
+        return f"The Sony Ace data were not found (looked for {path.name} under the data folder): not measured.\n"
+    strokes, _ = load_sony_ace(path)
+    players = sorted(set(strokes["hitter"].astype(str)))
+    sets = candidate_sets(strokes, players, 1, random_state=0)
+    counts = pd.Series(sets.player).value_counts()
+    text = [f"{len(players)} players ({', '.join(f'{p} {counts.get(p, 0)}' for p in players)} non-serve shots), "
+            f"{len(sets.names)} features available ({', '.join(sets.names)}).\n"]
+    fits = {"dpgmm": DPGMMClustering(random_state=0).fit(sets, players).result_,
+            "dpm-irl": DPMIRL(n_sweeps=sweeps, progress=False, random_state=0).fit(sets, players).result_,
+            "em": EMIRL(random_state=0).fit(sets, players).result_}
+    rows = []
+    for name, result in fits.items():
+        robot = [p for p in players if "robot" in p.lower()]
+        alone = (None if not robot else
+                 bool((result.labels == result.labels[robot[0]]).sum() == 1))
+        rows.append({"method": name, "K": result.n_clusters, "P(K)": _k(result),
+                     "clusters": "; ".join(", ".join(m) for m in result.clusters().values()),
+                     "robot alone": "-" if alone is None else ("yes" if alone else "no")})
+    text.append(table(rows))
+    co = fits["dpm-irl"].coassignment
+    text.append("\nDPM-IRL posterior co-assignment:\n\n" + table(
+        [{"": p, **{q: float(v) for q, v in co.loc[p].items()}} for p in co.index]))
+    weights = fits["dpm-irl"].weights
+    top = []
+    for label, members in fits["dpm-irl"].clusters().items():
+        w = weights.xs(label, level="cluster")
+        for name in w["per_std"].abs().sort_values(ascending=False).index[:4]:
+            top.append({"cluster": f"{label} ({', '.join(members)})", "feature": name,
+                        "per std": float(w.at[name, "per_std"]),
+                        "95 % interval": f"[{w.at[name, 'per_std_low']:+.2f}, {w.at[name, 'per_std_high']:+.2f}]"})
+    text.append("\nDPM-IRL cluster rewards, the four largest weights per std:\n\n" + table(top))
+    return "\n".join(text)
+
+
+def speed(bench: dict) -> str:
+    machine = bench["machine"]
+    rows = [{"players": r["players"], "windows each": r["windows_per_player"], "dpgmm s": r["dpgmm_s"],
+             f"dpm-irl s ({r['dpm_irl_sweeps']} sweeps, 1 chain)": r["dpm_irl_s"],
+             "dpm-irl ms per sweep": r["dpm_irl_per_sweep_ms"], "em s": r["em_s"]} for r in bench["methods"]]
+    lik = [{"players": r["players"], "windows each": r["windows_per_player"], "rewards": r["rewards"],
+            "loop s": r["reference_loop_s"], "vectorised float64 s": r["vectorised_float64_s"],
+            "vectorised float32 s": r["vectorised_float32_s"], "ratio float64": r["ratio_float64"],
+            "ratio float32": r["ratio_float32"]} for r in bench["likelihood"]]
+    t = bench["target"]
+    return (f"Load average {machine['load_average_before'][0]:.1f} before and {machine['load_average_after'][0]:.1f} "
+            f"after the run on {machine['cpus']} cores (figures above 2 mean other work shared the cores, so "
+            f"times are slower than on a quiet machine).\n\n" + table(rows) +
+            "\nThe (players × rewards) log-likelihood matrix, vectorised against the plain loop over players and "
+            "rewards (same run):\n\n" + table(lik) +
+            f"\nTarget: {t['players']} players × {t['windows_per_player']} windows, {t['sweeps']} sweeps of one "
+            f"chain: {t['chain_s']:.1f} s in the chain ({t['fit_s']:.1f} s for the whole fit; target "
+            f"{t['target_s']:.0f} s).\n")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=Path, default=Path(tempfile.gettempdir()) / "pingpong-irl-cluster",
+                        help="where simulated stroke tables are kept between runs (outside the repository)")
+    parser.add_argument("--shared", type=Path, default=Path(os.environ.get("PINGPONG_IRL_DATA",
+                                                                             REPO.parent / "shared" / "data")))
+    parser.add_argument("--bench", type=Path, help="JSON printed by benchmarks/cluster.py")
+    parser.add_argument("--sweeps", type=int, default=400, help="DPM-IRL sweeps per chain (default 400)")
+    parser.add_argument("--out", type=Path, default=REPO / "docs" / "clustering.md")
+    args = parser.parse_args(argv)
+    warnings.simplefilter("ignore")
+    args.data.mkdir(parents=True, exist_ok=True)
+    data = scenarios(args.data)
+    sections = {}
+    sets = {name: candidate_sets(s, list(g), 1, baseline=b, random_state=0) for name, (s, g, b) in data.items()}
+    sections["dpgmm"] = "\n".join(f"**{name}**\n\n" + table(dpgmm_variants(sets[name], g))
+                                  for name, (_, g, _) in data.items())
+    rows = []
+    for name, (_, groups, _) in data.items():
+        for label, params in (("exact posterior", {"coarsening": None}), ("coarsening a = 30", {"coarsening": 30.0}),
+                              ("coarsening a = 100 (default)", {}), ("coarsening a = 300", {"coarsening": 300.0})):
+            rows.append({"scenario": name, "DPM-IRL": label, **dpm(sets[name], groups, args.sweeps, **params)})
+        for criterion in ("bic", "heldout"):
+            result = EMIRL(criterion=criterion, random_state=0).fit(sets[name], list(groups)).result_
+            rows.append({"scenario": name, "DPM-IRL": f"EM, K by {criterion} (a = 100)", **scores(result, groups),
+                         "P(K)": _k(result)})
+    sections["dpm"] = table(rows)
+    strokes, groups, baseline = data["12 players, ~400 strokes"]
+    shrink = []
+    for size in SIZES:
+        part = subsample(strokes, size / SIZES[0], seed=size)
+        shots = part[part["hitter"].isin(list(groups)) & (part["stroke_index"] > 0)]["hitter"].value_counts()
+        part_sets = candidate_sets(part, list(groups), 1, baseline=baseline, random_state=0)
+        row = {"target strokes": size, "median shots per player": int(shots.median())}
+        for method, model in (("dpgmm", DPGMMClustering(random_state=0)),
+                              ("dpm-irl", DPMIRL(n_sweeps=args.sweeps, progress=False, random_state=0)),
+                              ("em", EMIRL(random_state=0))):
+            s = scores(model.fit(part_sets, list(groups)).result_, groups)
+            row.update({f"{method} K": s["K"], f"{method} ARI": s["ARI"], f"{method} aNID": s["aNID"]})
+        shrink.append(row)
+    sections["shrink"] = table(shrink)
+    sections["sony"] = sony(args.shared, args.sweeps)
+    sections["speed"] = (speed(json.loads(args.bench.read_text())) if args.bench else
+                         "Not measured in this run (pass --bench with the JSON of benchmarks/cluster.py).\n")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(render(sections, args.sweeps), encoding="utf-8")
+    print(f"wrote {args.out}")
+    return 0
+
+
+def render(s: dict, sweeps: int) -> str:
+    return f"""# Style clustering: measured figures
+
+Generated by `analysis/cluster_study.py` (speed by `benchmarks/cluster.py`); do not edit by hand.
+Simulated scenarios: `simulator/styles.toml` (nine players, three styles, H = 2) and two made by
+`pingpong_irl.testing.style_scenario` (the same three styles, each player's weights scaled by its own
+factors 1 + 0.25 z, H = 1). Candidate sets at H = 1, 32 alternatives per shot, every documented
+feature; DPM-IRL with two chains of {sweeps} sweeps (half burn-in), α = 1, σ = 1. K is the number of
+clusters of the partition each method reports, ARI the adjusted Rand index and aNID the adjusted
+normalised information distance (0 is perfect) against the true styles.
+
+## DP-GMM: what makes the fast path work
+
+Over the raw 20-dimensional vectors the Dirichlet-process mixture places components on noise
+(too many clusters). Per-player weights at these sizes are too noisy for it in every projection
+tried; the players' mean features, projected onto the 3 directions in which players differ most
+relative to their own estimation noise (noise-adjusted components), recover the styles. The
+default (the last row) was chosen on these scenarios. k-means given K = 3 is the reference.
+
+{s["dpgmm"]}
+## DPM-IRL: the exact posterior against the coarsened one, and the EM baseline
+
+Players of one style here share a style but not identical weights, so with enough shots the exact
+posterior tells them apart and splits a style. The coarsened likelihood (each player's likelihood
+to the power a/(a + n), Miller & Dunson 2019) bounds how much one player's shots can weigh.
+
+{s["dpm"]}
+## As the strokes per player shrink
+
+The 12-player scenario with each match's rallies subsampled (the shares 1, 1/2, 1/4, 1/8).
+
+{s["shrink"]}
+## Sony Ace: seven humans and the robot
+
+As it comes out, not tuned. RE weights on Sony are currently unreliable (outcome weights with the
+wrong signs, see the IRL docs), so the rewards below inherit that.
+
+{s["sony"]}
+## Speed
+
+{s["speed"]}"""
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
