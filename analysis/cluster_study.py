@@ -192,14 +192,15 @@ def main(argv=None) -> int:
     parser.add_argument("--bench", type=Path, help="JSON printed by benchmarks/cluster.py")
     parser.add_argument("--sweeps", type=int, default=400, help="DPM-IRL sweeps per chain (default 400)")
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "clustering.md")
+    parser.add_argument("--json", type=Path, help="also write the measured rows as JSON here")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
     args.data.mkdir(parents=True, exist_ok=True)
     data = scenarios(args.data)
     sections = {}
     sets = {name: candidate_sets(s, list(g), 1, baseline=b, random_state=0) for name, (s, g, b) in data.items()}
-    sections["dpgmm"] = "\n".join(f"**{name}**\n\n" + table(dpgmm_variants(sets[name], g))
-                                  for name, (_, g, _) in data.items())
+    figures = {"dpgmm": {name: dpgmm_variants(sets[name], g) for name, (_, g, _) in data.items()}}
+    sections["dpgmm"] = "\n".join(f"**{name}**\n\n" + table(rows) for name, rows in figures["dpgmm"].items())
     rows = []
     for name, (_, groups, _) in data.items():
         for label, params in (("exact posterior", {"coarsening": None}), ("coarsening a = 30", {"coarsening": 30.0}),
@@ -210,6 +211,7 @@ def main(argv=None) -> int:
             rows.append({"scenario": name, "DPM-IRL": f"EM, K by {criterion} (a = 100)", **scores(result, groups),
                          "P(K)": _k(result)})
     sections["dpm"] = table(rows)
+    figures["dpm"] = rows
     strokes, groups, baseline = data["12 players, ~400 strokes"]
     shrink = []
     for size in SIZES:
@@ -224,11 +226,14 @@ def main(argv=None) -> int:
             row.update({f"{method} K": s["K"], f"{method} ARI": s["ARI"], f"{method} aNID": s["aNID"]})
         shrink.append(row)
     sections["shrink"] = table(shrink)
+    figures["shrink"] = shrink
     sections["sony"] = sony(args.shared, args.sweeps)
     sections["speed"] = (speed(json.loads(args.bench.read_text())) if args.bench else
                          "Not measured in this run (pass --bench with the JSON of benchmarks/cluster.py).\n")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(render(sections, args.sweeps), encoding="utf-8")
+    if args.json:
+        args.json.write_text(json.dumps(figures, indent=2, default=float), encoding="utf-8")
     print(f"wrote {args.out}")
     return 0
 
