@@ -25,7 +25,7 @@ import pandas as pd
 
 from ..errors import FitError
 from .alternatives import AlternativeSampler, proposal_for, serves
-from .base import FeatureScale, select_columns
+from .scaling import FeatureScale, select_columns
 from .data import prepare_strokes
 
 
