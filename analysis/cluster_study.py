@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pingpong_irl.cluster import DPGMMClustering, DPMIRL, EMIRL, adjusted_rand_index, anid
+from pingpong_irl.cluster import DPMIRL, EMIRL, DPGMMClustering, adjusted_rand_index, anid
 from pingpong_irl.irl import candidate_sets
 from pingpong_irl.sim import load_scenario, parse_scenario, simulate
 from pingpong_irl.strokes import read_strokes, write_strokes

@@ -26,7 +26,7 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from pingpong_irl.cluster import DPGMMClustering, DPMIRL, EMIRL, PlayerLikelihood, reference_log_likelihood
+from pingpong_irl.cluster import DPMIRL, EMIRL, DPGMMClustering, PlayerLikelihood, reference_log_likelihood
 from pingpong_irl.testing.candidates import synthetic_candidate_sets
 
 D, CANDIDATES = 20, 33
@@ -56,9 +56,10 @@ def likelihood_ratio(players: int, windows: int, rewards: int = 6) -> dict:
     with threadpool_limits(limits=1, user_api="blas"):
         for dtype in ("float64", "float32"):
             lik = PlayerLikelihood(sets, dtype=np.dtype(dtype))
-            out[f"vectorised_{dtype}_s"] = timed(lambda: lik.evaluate(theta), repeat=5)
-            out[f"vectorised_{dtype}_with_gradient_s"] = timed(lambda: lik.evaluate(theta, gradient=True), repeat=5)
-        out["reference_loop_s"] = timed(lambda: reference_log_likelihood(sets, lik.players, theta))
+            out[f"vectorised_{dtype}_s"] = timed(lambda lik=lik: lik.evaluate(theta), repeat=5)
+            out[f"vectorised_{dtype}_with_gradient_s"] = timed(lambda lik=lik: lik.evaluate(theta, gradient=True),
+                                                                repeat=5)
+        out["reference_loop_s"] = timed(lambda: reference_log_likelihood(sets, sets.players, theta))
     out["ratio_float64"] = out["reference_loop_s"] / out["vectorised_float64_s"]
     out["ratio_float32"] = out["reference_loop_s"] / out["vectorised_float32_s"]
     return out

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pingpong_irl.cluster import DPGMMClustering, DPMIRL, EMIRL, adjusted_rand_index, anid, split_rhat
+from pingpong_irl.cluster import DPMIRL, EMIRL, DPGMMClustering, adjusted_rand_index, anid, split_rhat
 from pingpong_irl.testing.candidates import synthetic_candidate_sets
 
 SEPARATED = np.array([[1.5, -1.0, 0.0, 0.5], [-1.0, 1.0, 1.2, -0.5]])

@@ -6,8 +6,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pingpong_irl.cluster import (PlayerLikelihood, cluster_count_distribution, expected_clusters, mala_step,
-                                  reference_log_likelihood)
+from pingpong_irl.cluster import (
+    PlayerLikelihood,
+    cluster_count_distribution,
+    expected_clusters,
+    mala_step,
+    reference_log_likelihood,
+)
 from pingpong_irl.cluster.likelihood import laplace_proposals
 from pingpong_irl.cluster.mala import langevin_mean
 from pingpong_irl.cluster.sampler import SamplerSettings, run_chain

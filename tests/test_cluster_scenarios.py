@@ -107,7 +107,7 @@ def check_recovery(strokes, groups, baseline):
         result = cluster_styles(strokes, method, players, baseline, 1, random_state=0, **params)
         labels = result.labels[players]
         found[method] = (result.n_clusters, adjusted_rand_index(truth, labels), anid(truth, labels))
-    for method, (k, ari, distance) in found.items():
+    for k, ari, distance in found.values():
         assert k == 3 and ari >= 0.9, found
         assert distance <= 0.2, found
 

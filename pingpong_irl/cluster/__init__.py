@@ -27,7 +27,8 @@ from .result import ClusterResult
 from .styles import METHODS, cluster_styles, make_clusterer
 
 __all__ = [
-    "DPGMMClustering", "DPMIRL", "EMIRL", "ClusterResult", "METHODS", "cluster_styles", "make_clusterer", "PlayerLikelihood", "reference_log_likelihood",
+    "DPGMMClustering", "DPMIRL", "EMIRL", "ClusterResult", "METHODS", "cluster_styles", "make_clusterer",
+    "PlayerLikelihood", "reference_log_likelihood",
     "cluster_count_distribution", "crp_log_prior", "expected_clusters", "sample_alpha", "mala_step",
     "adjusted_rand_index", "anid", "split_rhat",
 ]

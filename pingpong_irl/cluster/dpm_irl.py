@@ -44,11 +44,12 @@ class DPMIRL(BaseEstimator):
     ``alpha`` is the CRP concentration, fixed, or the start of its chain when
     ``alpha_prior`` = (shape, rate) of a Gamma prior is given. ``prior_scale`` σ of the
     rewards' prior; ``coarsening`` a tempers each player's likelihood by a/(a + nᵢ)
-    (:class:`~pingpong_irl.cluster.PlayerLikelihood`; None: the exact posterior); ``n_auxiliary`` m of algorithm 8; ``n_sweeps`` per chain of which
-    ``burn_in`` (default half) are discarded, every ``thin``-th kept; ``step_size`` the
-    initial MALA scale ε; ``birth_death`` the data-driven birth–death moves;
-    ``dtype`` of the candidate products ("float32" or "float64"); ``progress`` a tqdm bar
-    per chain (None: when stderr is a terminal).
+    (:class:`~pingpong_irl.cluster.PlayerLikelihood`; None: the exact posterior);
+    ``n_auxiliary`` m of algorithm 8; ``n_sweeps`` per chain of which ``burn_in``
+    (default half) are discarded, every ``thin``-th kept; ``step_size`` the initial MALA
+    scale ε; ``birth_death`` the data-driven birth–death moves; ``dtype`` of the
+    candidate products ("float32" or "float64"); ``progress`` a tqdm bar per chain
+    (None: when stderr is a terminal).
     """
 
     def __init__(self, alpha=1.0, alpha_prior=None, prior_scale=1.0, coarsening=100.0, n_auxiliary=2, n_sweeps=1000,
@@ -125,7 +126,7 @@ def _summarise(traces, likelihood: PlayerLikelihood, sets, settings: SamplerSett
     k_map = int(map_labels.max()) + 1
     mapping = [_match(map_labels, row, k_map) for row in labels]
     samples = np.stack([_matched_rewards(map_labels, row, th, match, k_map)
-                        for row, th, match in zip(labels, thetas, mapping)])
+                        for row, th, match in zip(labels, thetas, mapping, strict=True)])
     players = list(likelihood.players)
     k_values = np.array([len(th) for th in thetas])
     p = likelihood.n_players
@@ -200,13 +201,14 @@ class _Transfer:
         likelihood = PlayerLikelihood(sets, dtype=self.dtype, coarsening=self.coarsening)
         modes, chol = laplace_proposals(likelihood, self.prior_scale)
         d = likelihood.d
-        value = likelihood.evaluate(modes, gradient=False)[np.arange(likelihood.n_players), np.arange(likelihood.n_players)]
+        own = np.arange(likelihood.n_players)
+        value = likelihood.evaluate(modes)[own, own]
         log_det = 2.0 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
         log_prior = -0.5 * d * np.log(2 * np.pi * self.prior_scale ** 2) - (modes ** 2).sum(axis=1) / (
             2 * self.prior_scale ** 2)
         log_marginal = value + log_prior + 0.5 * d * np.log(2 * np.pi) - 0.5 * log_det
         out = np.zeros((likelihood.n_players, self.k_map + 1))
-        for theta, row, match, a in zip(self.thetas, self.labels, self.mapping, self.alpha):  # over samples
+        for theta, row, match, a in zip(self.thetas, self.labels, self.mapping, self.alpha, strict=True):
             n_k = np.bincount(row, minlength=len(theta))
             log_w = np.column_stack([np.log(n_k)[None, :] + likelihood.evaluate(theta),
                                      np.log(a) + log_marginal])

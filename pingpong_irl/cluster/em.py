@@ -82,10 +82,12 @@ class EMIRL(BaseEstimator):
                 if self.criterion == "bic":
                     n_eff = float(lik.power @ lik.counts)
                     scores[k] = -2.0 * fits[k][3] + (k * lik.d + k - 1) * np.log(n_eff)
-            if self.criterion == "bic" or len(choices) == 1:
-                chosen = min(scores, key=scores.get) if self.criterion == "bic" else choices[0]
+            if self.criterion == "bic":
+                chosen = min(scores, key=scores.get)
                 values = np.array([-0.5 * scores[k] for k in choices])
-                k_post = dict(zip(choices, np.exp(values - logsumexp(values))))
+                k_post = dict(zip(choices, np.exp(values - logsumexp(values)), strict=True))
+            elif len(choices) == 1:
+                chosen, k_post = choices[0], {choices[0]: 1.0}
             theta, pi, resp, total = fits[chosen]
             self.result_ = self._result(lik, sets, theta, pi, resp, total, k_post, scores, rng)
         self.labels_ = self.result_.labels
@@ -135,7 +137,7 @@ class EMIRL(BaseEstimator):
         hard = resp.argmax(axis=1)
         labels = canonical_labels(hard)
         order = [int(hard[np.flatnonzero(labels == j)[0]]) for j in range(labels.max() + 1)]
-        theta, resp_kept = theta[order], resp[:, order]
+        theta = theta[order]
         samples = np.stack([laplace_samples(lik, resp[:, k], self.prior_scale, int(self.n_samples), rng, theta[j])
                             for j, k in enumerate(order)], axis=1)
         players = list(lik.players)

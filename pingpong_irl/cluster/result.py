@@ -36,7 +36,7 @@ class ClusterResult:
     k_posterior: pd.Series
     """Probability of each number of clusters (index K)."""
     weights: pd.DataFrame
-    """One row per (cluster, feature): ``per_std``, ``per_std_low``, ``per_std_high``, ``raw``, ``raw_low``, ``raw_high``."""
+    """One row per (cluster, feature): ``per_std``, ``raw`` and their ``_low``, ``_high`` interval ends."""
     diagnostics: Mapping[str, Any] = field(default_factory=dict)
     settings: Mapping[str, Any] = field(default_factory=dict)
     membership: Callable | None = field(default=None, repr=False, compare=False)

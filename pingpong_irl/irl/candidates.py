@@ -25,8 +25,8 @@ import pandas as pd
 
 from ..errors import FitError
 from .alternatives import AlternativeSampler, proposal_for, serves
-from .scaling import FeatureScale, select_columns
 from .data import prepare_strokes
+from .scaling import FeatureScale, select_columns
 
 
 @dataclass(frozen=True)

@@ -35,7 +35,7 @@ def style_scenario(players_per_style: int, rallies: int, *, styles: dict[str, di
             pid = f"{style}_{k}"
             factors = 1.0 + spread * rng.standard_normal(len(weights))
             scaled = {name: float(w if name in ("won", "lost") else w * f)
-                      for (name, w), f in zip(weights.items(), factors)}
+                      for (name, w), f in zip(weights.items(), factors, strict=True)}
             players.append({"id": pid, **body, "weights": scaled})
             groups[pid] = style
     matches = [{"players": [pid, "opponent"], "rallies": int(rallies)} for pid in [*groups, "random"]]
