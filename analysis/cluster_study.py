@@ -11,7 +11,7 @@ adjusted Rand index and the aNID against the true styles:
 
 With --bench, the speed figures of a ``benchmarks/cluster.py`` run (its JSON) are added.
 
-    python analysis/cluster_study.py [--data DIR] [--bench cluster.json] [--out docs/clustering.md]
+    python analysis/cluster_study.py [--data DIR] [--bench cluster.json] [--figures rows.json] [--out FILE]
 """
 
 from __future__ import annotations
@@ -97,7 +97,7 @@ def dpm(sets, groups, sweeps, **params):
     result = DPMIRL(n_sweeps=sweeps, progress=False, random_state=0, **params).fit(sets, list(groups)).result_
     d = result.diagnostics
     return {**scores(result, groups), "P(K)": _k(result), "R̂ log post": d["rhat_log_posterior"],
-            "R̂ K": d["rhat_n_clusters"], "s": time.perf_counter() - started}
+            "R̂ K": d["rhat_n_clusters"], "minutes": (time.perf_counter() - started) / 60}
 
 
 def subsample(strokes, fraction: float, seed: int):
@@ -192,25 +192,42 @@ def main(argv=None) -> int:
     parser.add_argument("--bench", type=Path, help="JSON printed by benchmarks/cluster.py")
     parser.add_argument("--sweeps", type=int, default=400, help="DPM-IRL sweeps per chain (default 400)")
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "clustering.md")
-    parser.add_argument("--json", type=Path, help="also write the measured rows as JSON here")
+    parser.add_argument("--figures", type=Path, help="JSON of the measured rows: written after measuring, or, "
+                                                    "when it exists, read instead of measuring again")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
+    if args.figures and args.figures.exists():
+        figures = json.loads(args.figures.read_text())
+    else:
+        figures = measure(args)
+        if args.figures:
+            args.figures.write_text(json.dumps(figures, indent=2, default=float), encoding="utf-8")
+    sections = {"dpgmm": "\n".join(f"**{name}**\n\n" + table(rows) for name, rows in figures["dpgmm"].items()),
+                "dpm": table(figures["dpm"]), "shrink": table(figures["shrink"]), "sony": figures["sony"],
+                "speed": (speed(json.loads(args.bench.read_text())) if args.bench else
+                          "Not measured in this run (pass --bench with the JSON of benchmarks/cluster.py).\n")}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(render(sections, args.sweeps), encoding="utf-8")
+    print(f"wrote {args.out}")
+    return 0
+
+
+def measure(args) -> dict:
+    """Give every measured row: DP-GMM variants, DPM-IRL and EM, shrinking strokes, Sony Ace."""
     args.data.mkdir(parents=True, exist_ok=True)
     data = scenarios(args.data)
-    sections = {}
     sets = {name: candidate_sets(s, list(g), 1, baseline=b, random_state=0) for name, (s, g, b) in data.items()}
     figures = {"dpgmm": {name: dpgmm_variants(sets[name], g) for name, (_, g, _) in data.items()}}
-    sections["dpgmm"] = "\n".join(f"**{name}**\n\n" + table(rows) for name, rows in figures["dpgmm"].items())
     rows = []
     for name, (_, groups, _) in data.items():
         for label, params in (("exact posterior", {"coarsening": None}), ("coarsening a = 30", {"coarsening": 30.0}),
                               ("coarsening a = 100 (default)", {}), ("coarsening a = 300", {"coarsening": 300.0})):
-            rows.append({"scenario": name, "DPM-IRL": label, **dpm(sets[name], groups, args.sweeps, **params)})
+            rows.append({"scenario": name, "method": f"DPM-IRL, {label}",
+                         **dpm(sets[name], groups, args.sweeps, **params)})
         for criterion in ("bic", "heldout"):
             result = EMIRL(criterion=criterion, random_state=0).fit(sets[name], list(groups)).result_
-            rows.append({"scenario": name, "DPM-IRL": f"EM, K by {criterion} (a = 100)", **scores(result, groups),
+            rows.append({"scenario": name, "method": f"EM, K by {criterion} (a = 100)", **scores(result, groups),
                          "P(K)": _k(result)})
-    sections["dpm"] = table(rows)
     figures["dpm"] = rows
     strokes, groups, baseline = data["12 players, ~400 strokes"]
     shrink = []
@@ -225,17 +242,9 @@ def main(argv=None) -> int:
             s = scores(model.fit(part_sets, list(groups)).result_, groups)
             row.update({f"{method} K": s["K"], f"{method} ARI": s["ARI"], f"{method} aNID": s["aNID"]})
         shrink.append(row)
-    sections["shrink"] = table(shrink)
     figures["shrink"] = shrink
-    sections["sony"] = sony(args.shared, args.sweeps)
-    sections["speed"] = (speed(json.loads(args.bench.read_text())) if args.bench else
-                         "Not measured in this run (pass --bench with the JSON of benchmarks/cluster.py).\n")
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(render(sections, args.sweeps), encoding="utf-8")
-    if args.json:
-        args.json.write_text(json.dumps(figures, indent=2, default=float), encoding="utf-8")
-    print(f"wrote {args.out}")
-    return 0
+    figures["sony"] = sony(args.shared, args.sweeps)
+    return figures
 
 
 def render(s: dict, sweeps: int) -> str:

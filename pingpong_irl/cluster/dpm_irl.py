@@ -26,6 +26,7 @@ from scipy.optimize import linear_sum_assignment
 from scipy.special import logsumexp
 from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted
+from threadpoolctl import threadpool_limits
 
 from ..errors import FitError, FitWarning
 from .crp import cluster_count_distribution
@@ -77,7 +78,8 @@ class DPMIRL(BaseEstimator):
         likelihood = PlayerLikelihood(sets, players, dtype=np.dtype(self.dtype), coarsening=self.coarsening)
         if likelihood.n_players < 2:
             raise FitError(f"players: {likelihood.n_players} player(s) with candidate sets; clustering needs two.")
-        modes, chol = laplace_proposals(likelihood, settings.prior_scale)
+        with threadpool_limits(limits=1, user_api="blas"):  # small products: idle BLAS threads only spin
+            modes, chol = laplace_proposals(likelihood, settings.prior_scale)
         seeds = np.random.SeedSequence(self.random_state if not isinstance(self.random_state, np.random.Generator)
                                        else int(self.random_state.integers(2**63))).spawn(int(self.n_chains))
         show = sys.stderr.isatty() if self.progress is None else bool(self.progress)
@@ -85,7 +87,8 @@ class DPMIRL(BaseEstimator):
         traces = Parallel(n_jobs=jobs)(delayed(run_chain)(likelihood, modes, chol, settings, seed, show, c)
                                        for c, seed in enumerate(seeds))
         self.traces_ = traces
-        self.result_ = _summarise(traces, likelihood, sets, settings, self.get_params(deep=False))
+        with threadpool_limits(limits=1, user_api="blas"):
+            self.result_ = _summarise(traces, likelihood, sets, settings, self.get_params(deep=False))
         self.labels_ = self.result_.labels
         self.n_clusters_ = self.result_.n_clusters
         return self
@@ -199,6 +202,10 @@ class _Transfer:
 
     def __call__(self, sets) -> pd.DataFrame:
         likelihood = PlayerLikelihood(sets, dtype=self.dtype, coarsening=self.coarsening)
+        with threadpool_limits(limits=1, user_api="blas"):
+            return self._membership(likelihood)
+
+    def _membership(self, likelihood: PlayerLikelihood) -> pd.DataFrame:
         modes, chol = laplace_proposals(likelihood, self.prior_scale)
         d = likelihood.d
         own = np.arange(likelihood.n_players)

@@ -213,14 +213,16 @@ def precision(likelihood: PlayerLikelihood, theta: np.ndarray, weights: np.ndarr
     d, c = likelihood.d, likelihood.n_candidates
     out = np.eye(d) / float(prior_scale) ** 2
     for i in np.flatnonzero((np.asarray(weights) > 1e-12) & likelihood._has):  # a loop over players
-        x = likelihood.flat[likelihood.rows_of(i)].astype(float).reshape(-1, c, d)
-        scores = x @ theta
+        block = likelihood.flat[likelihood.rows_of(i)].astype(float)
+        scores = (block @ theta).reshape(-1, c)
         if not likelihood.all_valid:
             scores = scores + likelihood.mask[likelihood.bounds[i]:likelihood.bounds[i + 1]]
         p = np.exp(scores - logsumexp(scores, axis=1, keepdims=True))
-        mean = np.einsum("sc,scd->sd", p, x)
-        weighted = (x * p[..., None]).reshape(-1, d)
-        out += weights[i] * likelihood.power[i] * (weighted.T @ x.reshape(-1, d) - mean.T @ mean)
+        n = len(p)
+        # Σ_s Σ_c p x xᵀ − Σ_s μ_s μ_sᵀ, with μ_s = Σ_c p x: products over the whole block, no (s, c, d) temporaries.
+        weighted = block * p.reshape(-1, 1)
+        mean = (weighted.reshape(n, c, d)).sum(axis=1)
+        out += weights[i] * likelihood.power[i] * (weighted.T @ block - mean.T @ mean)
     return out
 
 
