@@ -203,7 +203,7 @@ def main(argv=None) -> int:
         if args.figures:
             args.figures.write_text(json.dumps(figures, indent=2, default=float), encoding="utf-8")
     sections = {"dpgmm": "\n".join(f"**{name}**\n\n" + table(rows) for name, rows in figures["dpgmm"].items()),
-                "dpm": table(figures["dpm"]), "shrink": table(figures["shrink"]), "sony": figures["sony"],
+                "dpm": table(figures["dpm"]), "moves": table(figures["moves"]), "shrink": table(figures["shrink"]), "sony": figures["sony"],
                 "speed": (speed(json.loads(args.bench.read_text())) if args.bench else
                           "Not measured in this run (pass --bench with the JSON of benchmarks/cluster.py).\n")}
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -229,6 +229,17 @@ def measure(args) -> dict:
             rows.append({"scenario": name, "method": f"EM, K by {criterion} (a = 100)", **scores(result, groups),
                          "P(K)": _k(result)})
     figures["dpm"] = rows
+    moves = []
+    for name in ("styles.toml", "18 players, ~100 strokes"):
+        groups = data[name][1]
+        for flag in (True, False):
+            model = DPMIRL(n_sweeps=args.sweeps, birth_death=flag, progress=False, random_state=0)
+            result = model.fit(sets[name], list(groups)).result_
+            row = {"scenario": name, "birth-death moves": "yes" if flag else "no (algorithm 8 alone)"}
+            for sweep in (10, 40, 100, 200):
+                row[f"K after {sweep} sweeps"] = " / ".join(str(int(t.n_clusters[sweep - 1])) for t in model.traces_)
+            moves.append({**row, **scores(result, groups)})
+    figures["moves"] = moves
     strokes, groups, baseline = data["12 players, ~400 strokes"]
     shrink = []
     for size in SIZES:
@@ -274,6 +285,10 @@ posterior tells them apart and splits a style. The coarsened likelihood (each pl
 to the power a/(a + n), Miller & Dunson 2019) bounds how much one player's shots can weigh.
 
 {s["dpm"]}
+Starting from every player alone, how fast the two chains reach the partition, with and
+without the birth–death moves (K of each chain):
+
+{s["moves"]}
 ## As the strokes per player shrink
 
 The 12-player scenario with each match's rallies subsampled (the shares 1, 1/2, 1/4, 1/8).

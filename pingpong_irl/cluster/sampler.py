@@ -16,11 +16,12 @@ invariant and runs, in turn:
    cluster of its own with a reward drawn from qᵢ, the Laplace approximation of its own
    posterior; a singleton proposes to join cluster j (chosen ∝ nⱼ) and drop its reward.
    Why: a player with a hundred shots pins its reward down, so a reward drawn from the
-   prior never explains it, and a singleton's own reward explains its shots about d/2
-   nats better than any other cluster's (d features). Algorithm 8 alone then keeps the
-   partition it starts from; the acceptance ratio α G₀(θ) exp Lᵢ(θ) / qᵢ(θ) of a birth is
-   an importance estimate of the singleton's marginal likelihood, so births and deaths
-   compare clusterings with θ integrated out and the chain moves between partitions.
+   prior hardly ever explains it, and a singleton's own reward explains its shots about
+   d/2 nats better than another cluster's (d features): with the rewards held fixed,
+   single-player moves merge such players slowly. The acceptance ratio
+   α G₀(θ) exp Lᵢ(θ) / qᵢ(θ) of a birth is an importance estimate of the singleton's
+   marginal likelihood, so births and deaths compare clusterings with θ integrated out
+   (how much faster the chains settle is measured in ``docs/clustering.md``).
 4. α from its Gamma prior's conditional (Escobar & West), when α is not fixed.
 
 The chain starts with every player in its own cluster at its own posterior mode.
