@@ -203,7 +203,8 @@ def main(argv=None) -> int:
         if args.figures:
             args.figures.write_text(json.dumps(figures, indent=2, default=float), encoding="utf-8")
     sections = {"dpgmm": "\n".join(f"**{name}**\n\n" + table(rows) for name, rows in figures["dpgmm"].items()),
-                "dpm": table(figures["dpm"]), "moves": table(figures["moves"]), "shrink": table(figures["shrink"]), "sony": figures["sony"],
+                "dpm": table(figures["dpm"]), "moves": table(figures["moves"]), "shrink": table(figures["shrink"]),
+                "sony": figures["sony"],
                 "speed": (speed(json.loads(args.bench.read_text())) if args.bench else
                           "Not measured in this run (pass --bench with the JSON of benchmarks/cluster.py).\n")}
     args.out.parent.mkdir(parents=True, exist_ok=True)
