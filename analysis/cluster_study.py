@@ -103,11 +103,13 @@ def dpm(sets, groups, sweeps, **params):
 def subsample(strokes, fraction: float, seed: int):
     """Give the strokes of a random share ``fraction`` of every match's rallies."""
     rng = np.random.default_rng(seed)
-    keys = strokes[["match_id", "rally_id"]].drop_duplicates()
-    keep = keys.groupby("match_id", observed=True, group_keys=False).apply(
-        lambda g: g.sample(max(1, int(round(fraction * len(g)))), random_state=int(rng.integers(2**31))))
-    marked = strokes.merge(keep.assign(_keep=True), on=["match_id", "rally_id"], how="left")
-    return strokes[marked["_keep"].fillna(False).to_numpy()].reset_index(drop=True)
+    keys = strokes[["match_id", "rally_id"]].drop_duplicates().reset_index(drop=True)
+    keys["u"] = rng.random(len(keys))
+    by_match = keys.groupby("match_id", observed=True)["u"]
+    keep = keys[by_match.rank(method="first") <= np.maximum(1, np.round(fraction * by_match.transform("size")))]
+    marked = strokes.merge(keep[["match_id", "rally_id"]].assign(_keep=True), on=["match_id", "rally_id"],
+                           how="left")
+    return strokes[marked["_keep"].eq(True).to_numpy()].reset_index(drop=True)
 
 
 def _k(result) -> str:
@@ -192,16 +194,17 @@ def main(argv=None) -> int:
     parser.add_argument("--bench", type=Path, help="JSON printed by benchmarks/cluster.py")
     parser.add_argument("--sweeps", type=int, default=400, help="DPM-IRL sweeps per chain (default 400)")
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "clustering.md")
-    parser.add_argument("--figures", type=Path, help="JSON of the measured rows: written after measuring, or, "
-                                                    "when it exists, read instead of measuring again")
+    parser.add_argument("--figures", type=Path, help="JSON of the measured rows, written part by part; the parts it "
+                                                    "holds already are not measured again")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
-    if args.figures and args.figures.exists():
-        figures = json.loads(args.figures.read_text())
-    else:
-        figures = measure(args)
+    figures = json.loads(args.figures.read_text()) if args.figures and args.figures.exists() else {}
+
+    def save():
         if args.figures:
             args.figures.write_text(json.dumps(figures, indent=2, default=float), encoding="utf-8")
+
+    measure(args, figures, save)
     sections = {"dpgmm": "\n".join(f"**{name}**\n\n" + table(rows) for name, rows in figures["dpgmm"].items()),
                 "dpm": table(figures["dpm"]), "moves": table(figures["moves"]), "shrink": table(figures["shrink"]),
                 "sony": figures["sony"],
@@ -213,34 +216,59 @@ def main(argv=None) -> int:
     return 0
 
 
-def measure(args) -> dict:
-    """Give every measured row: DP-GMM variants, DPM-IRL and EM, shrinking strokes, Sony Ace."""
+def measure(args, figures: dict, save) -> dict:
+    """Fill ``figures`` with what is not there yet (DP-GMM variants, DPM-IRL and EM, moves, shrinking strokes,
+    Sony Ace), calling ``save`` after each part."""
     args.data.mkdir(parents=True, exist_ok=True)
     data = scenarios(args.data)
     sets = {name: candidate_sets(s, list(g), 1, baseline=b, random_state=0) for name, (s, g, b) in data.items()}
-    figures = {"dpgmm": {name: dpgmm_variants(sets[name], g) for name, (_, g, _) in data.items()}}
+    if "dpgmm" not in figures:
+        figures["dpgmm"] = {name: dpgmm_variants(sets[name], g) for name, (_, g, _) in data.items()}
+        save()
+    if "dpm" not in figures:
+        figures["dpm"] = _dpm_rows(data, sets, args.sweeps)
+        save()
+    if "moves" not in figures:
+        figures["moves"] = _move_rows(data, sets, args.sweeps)
+        save()
+    if "shrink" not in figures:
+        figures["shrink"] = _shrink_rows(data, args.sweeps)
+        save()
+    if "sony" not in figures:
+        figures["sony"] = sony(args.shared, args.sweeps)
+        save()
+    return figures
+
+
+def _dpm_rows(data, sets, sweeps) -> list[dict]:
     rows = []
     for name, (_, groups, _) in data.items():
         for label, params in (("exact posterior", {"coarsening": None}), ("coarsening a = 30", {"coarsening": 30.0}),
-                              ("coarsening a = 100 (default)", {}), ("coarsening a = 300", {"coarsening": 300.0})):
+                              ("coarsening a = 100 (default)", {})):
             rows.append({"scenario": name, "method": f"DPM-IRL, {label}",
-                         **dpm(sets[name], groups, args.sweeps, **params)})
+                         **dpm(sets[name], groups, sweeps, **params)})
         for criterion in ("bic", "heldout"):
             result = EMIRL(criterion=criterion, random_state=0).fit(sets[name], list(groups)).result_
             rows.append({"scenario": name, "method": f"EM, K by {criterion} (a = 100)", **scores(result, groups),
                          "P(K)": _k(result)})
-    figures["dpm"] = rows
+    return rows
+
+
+def _move_rows(data, sets, sweeps) -> list[dict]:
     moves = []
     for name in ("styles.toml", "18 players, ~100 strokes"):
         groups = data[name][1]
         for flag in (True, False):
-            model = DPMIRL(n_sweeps=args.sweeps, birth_death=flag, progress=False, random_state=0)
+            model = DPMIRL(n_sweeps=sweeps, birth_death=flag, progress=False, random_state=0)
             result = model.fit(sets[name], list(groups)).result_
             row = {"scenario": name, "birth-death moves": "yes" if flag else "no (algorithm 8 alone)"}
             for sweep in (10, 40, 100, 200):
                 row[f"K after {sweep} sweeps"] = " / ".join(str(int(t.n_clusters[sweep - 1])) for t in model.traces_)
             moves.append({**row, **scores(result, groups)})
-    figures["moves"] = moves
+    return moves
+
+
+def _shrink_rows(data, sweeps) -> list[dict]:
     strokes, groups, baseline = data["12 players, ~400 strokes"]
     shrink = []
     for size in SIZES:
@@ -249,14 +277,12 @@ def measure(args) -> dict:
         part_sets = candidate_sets(part, list(groups), 1, baseline=baseline, random_state=0)
         row = {"target strokes": size, "median shots per player": int(shots.median())}
         for method, model in (("dpgmm", DPGMMClustering(random_state=0)),
-                              ("dpm-irl", DPMIRL(n_sweeps=args.sweeps, progress=False, random_state=0)),
+                              ("dpm-irl", DPMIRL(n_sweeps=sweeps, progress=False, random_state=0)),
                               ("em", EMIRL(random_state=0))):
             s = scores(model.fit(part_sets, list(groups)).result_, groups)
             row.update({f"{method} K": s["K"], f"{method} ARI": s["ARI"], f"{method} aNID": s["aNID"]})
         shrink.append(row)
-    figures["shrink"] = shrink
-    figures["sony"] = sony(args.shared, args.sweeps)
-    return figures
+    return shrink
 
 
 def render(s: dict, sweeps: int) -> str:
