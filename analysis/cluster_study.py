@@ -119,8 +119,19 @@ def _k(result) -> str:
 
 def table(rows: list[dict]) -> str:
     frame = pd.DataFrame(rows)
-    fmt = {c: (lambda v: "-" if v is None or (isinstance(v, float) and np.isnan(v)) else
-               (f"{v:.2f}" if isinstance(v, float) else str(v))) for c in frame.columns}
+
+    def cell(v, whole: bool) -> str:
+        if v is None or (isinstance(v, float) and np.isnan(v)):
+            return "-"
+        if isinstance(v, float):
+            return str(int(v)) if whole else (f"{v:.2f}" if abs(v) >= 0.1 or v == 0 else f"{v:.2g}")
+        return str(v)
+
+    def integral(column) -> bool:
+        """Counts print as whole numbers (a column of counts turns float where a row has none)."""
+        return column in ("K", "dims") or all(isinstance(v, int) for v in frame[column])
+
+    fmt = {c: (lambda v, whole=integral(c): cell(v, whole)) for c in frame.columns}
     head = "| " + " | ".join(frame.columns) + " |\n|" + "---|" * len(frame.columns) + "\n"
     return head + "\n".join("| " + " | ".join(fmt[c](row[c]) for c in frame.columns) + " |"
                             for _, row in frame.iterrows()) + "\n"
@@ -196,6 +207,7 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "clustering.md")
     parser.add_argument("--figures", type=Path, help="JSON of the measured rows, written part by part; the parts it "
                                                     "holds already are not measured again")
+    parser.add_argument("--render-only", action="store_true", help="write the page from --figures as they are")
     args = parser.parse_args(argv)
     warnings.simplefilter("ignore")
     figures = json.loads(args.figures.read_text()) if args.figures and args.figures.exists() else {}
@@ -204,10 +216,13 @@ def main(argv=None) -> int:
         if args.figures:
             args.figures.write_text(json.dumps(figures, indent=2, default=float), encoding="utf-8")
 
-    measure(args, figures, save)
-    sections = {"dpgmm": "\n".join(f"**{name}**\n\n" + table(rows) for name, rows in figures["dpgmm"].items()),
-                "dpm": table(figures["dpm"]), "moves": table(figures["moves"]), "shrink": table(figures["shrink"]),
-                "sony": figures["sony"],
+    if not args.render_only:
+        measure(args, figures, save)
+    missing = "Not measured in this run.\n"
+    sections = {"dpgmm": "\n".join(f"**{name}**\n\n" + table(rows) for name, rows in figures["dpgmm"].items())
+                if "dpgmm" in figures else missing,
+                **{key: table(figures[key]) if key in figures else missing for key in ("dpm", "moves", "shrink")},
+                "sony": figures.get("sony", missing),
                 "speed": (speed(json.loads(args.bench.read_text())) if args.bench else
                           "Not measured in this run (pass --bench with the JSON of benchmarks/cluster.py).\n")}
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -301,8 +316,9 @@ normalised information distance (0 is perfect) against the true styles.
 Over the raw 20-dimensional vectors the Dirichlet-process mixture places components on noise
 (too many clusters). Per-player weights at these sizes are too noisy for it in every projection
 tried; the players' mean features, projected onto the 3 directions in which players differ most
-relative to their own estimation noise (noise-adjusted components), recover the styles. The
-default (the last row) was chosen on these scenarios. k-means given K = 3 is the reference.
+relative to their own estimation noise (noise-adjusted components; plain principal components
+do as well here), recover the styles. The default (the last row) was chosen on these scenarios.
+k-means given K = 3 is the reference.
 
 {s["dpgmm"]}
 ## DPM-IRL: the exact posterior against the coarsened one, and the EM baseline
