@@ -131,9 +131,9 @@ def table(rows: list[dict]) -> str:
         """Counts print as whole numbers (a column of counts turns float where a row has none)."""
         return column in ("K", "dims") or all(isinstance(v, int) for v in frame[column])
 
-    fmt = {c: (lambda v, whole=integral(c): cell(v, whole)) for c in frame.columns}
+    whole = {c: integral(c) for c in frame.columns}
     head = "| " + " | ".join(frame.columns) + " |\n|" + "---|" * len(frame.columns) + "\n"
-    return head + "\n".join("| " + " | ".join(fmt[c](row[c]) for c in frame.columns) + " |"
+    return head + "\n".join("| " + " | ".join(cell(row[c], whole[c]) for c in frame.columns) + " |"
                             for _, row in frame.iterrows()) + "\n"
 
 
