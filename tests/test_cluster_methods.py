@@ -45,6 +45,7 @@ def test_dpm_irl_result_is_plain_data_and_transfers_new_players():
     model = dpm().fit(sets.of_players([p for p in truth.index if not p.endswith("p2")]))
     payload = model.result_.to_dict()
     assert set(payload) >= {"n_clusters", "assignments", "coassignment", "clusters", "k_posterior", "diagnostics"}
+    assert len(payload["coassignment"]["matrix"]) == len(payload["assignments"])
     assert sum(payload["k_posterior"].values()) == pytest.approx(1.0)
     new = model.transfer(sets.of_players(["g0_p2", "g1_p2"]))
     assert np.allclose(new.sum(axis=1), 1.0)

@@ -46,13 +46,25 @@ def test_cluster_command_writes_the_documented_json(tmp_path, toy_file, capsys):
     payload = json.loads(out.read_text())
     assert set(payload) >= {"n_clusters", "assignments", "coassignment", "clusters", "k_posterior", "diagnostics"}
     assert set(payload["assignments"]) == {"expert", "novice"}
-    assert payload["coassignment"]["expert"]["expert"] == 1.0
+    co = payload["coassignment"]
+    assert sorted(co["players"]) == ["expert", "novice"] and np.allclose(np.diag(co["matrix"]), 1.0)
     first = next(iter(payload["clusters"].values()))
-    assert set(first["weights"]["ball_speed"]) == {"per_std", "raw", "ci_per_std", "ci_raw"}
+    assert set(first["ball_speed"]) == {"per_std", "raw", "ci", "ci_raw"}
+    assert sorted(p for members in payload["members"].values() for p in members) == ["expert", "novice"]
     assert "cluster 0:" in capsys.readouterr().out
     assert main(["cluster", str(path), "--method", "em", "--n-clusters", "2", "--quiet", "--force",
                  "--json", str(out)]) == 0
     assert json.loads(out.read_text())["n_clusters"] == 2
+
+
+def test_the_report_reads_the_cluster_json(tmp_path, toy_file):
+    from pingpong_irl.report.sections import clusters_section
+
+    _, path = toy_file
+    out = tmp_path / "clusters.json"
+    assert main(["cluster", str(path), "--method", "em", "--n-clusters", "2", "--quiet", "--json", str(out)]) == 0
+    section = clusters_section(json.loads(out.read_text()), {})
+    assert section["id"] == "clusters" and "2 clusters" in section["paragraphs"][0]
 
 
 def test_cluster_command_errors_are_one_sentence_and_leave_no_output(tmp_path, toy_file, capsys):

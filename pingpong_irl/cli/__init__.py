@@ -24,6 +24,8 @@ COMMANDS = (
     "simulate",
     "infer",
     "cluster",
+    "players",
+    "report",
     "demo",
 )
 """The subcommands' modules in this package, in the order ``--help`` lists them (a new command is one entry)."""

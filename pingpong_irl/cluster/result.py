@@ -66,20 +66,26 @@ class ClusterResult:
         return self.weights.copy()
 
     def to_dict(self) -> dict:
-        """Give the result as plain data: the JSON that ``pingpong-irl cluster`` writes."""
-        clusters = {}
-        for label, members in self.clusters().items():
+        """Give the result as plain data: the JSON that ``pingpong-irl cluster`` writes.
+
+        ``clusters`` maps each label to its weights as the IRL results give them (feature →
+        ``per_std``, ``raw``, ``ci`` the interval per std, ``ci_raw`` in raw units);
+        ``members`` maps it to its players; ``coassignment`` is ``{players, matrix}``.
+        """
+        clusters, members = {}, {}
+        for label, players in self.clusters().items():
             table = self.weights.xs(label, level="cluster")
-            clusters[str(label)] = {
-                "players": members,
-                "weights": {name: {"per_std": float(row.per_std), "raw": float(row.raw),
-                                   "ci_per_std": [float(row.per_std_low), float(row.per_std_high)],
-                                   "ci_raw": [float(row.raw_low), float(row.raw_high)]}
-                            for name, row in table.iterrows()}}
+            members[str(label)] = players
+            clusters[str(label)] = {name: {"per_std": float(row.per_std), "raw": float(row.raw),
+                                           "ci": [float(row.per_std_low), float(row.per_std_high)],
+                                           "ci_raw": [float(row.raw_low), float(row.raw_high)]}
+                                    for name, row in table.iterrows()}
         return {"method": self.method, "n_clusters": self.n_clusters,
                 "assignments": {p: int(k) for p, k in self.labels.items()},
-                "coassignment": {p: {q: float(v) for q, v in row.items()} for p, row in self.coassignment.iterrows()},
-                "clusters": clusters, "k_posterior": {str(int(k)): float(v) for k, v in self.k_posterior.items()},
+                "coassignment": {"players": list(self.coassignment.index),
+                                 "matrix": self.coassignment.to_numpy().tolist()},
+                "clusters": clusters, "members": members,
+                "k_posterior": {str(int(k)): float(v) for k, v in self.k_posterior.items()},
                 "diagnostics": _plain(dict(self.diagnostics)), "settings": _plain(dict(self.settings))}
 
     def summary(self) -> str:
