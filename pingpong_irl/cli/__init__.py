@@ -23,6 +23,7 @@ COMMANDS = (
     "load",
     "simulate",
     "infer",
+    "cluster",
     "players",
     "report",
     "demo",

@@ -14,7 +14,8 @@ proposal's density over the mixture that drew it (importance weights; the aims k
 partition's estimate bounded). A failed ball whose landing is unknown enters as the
 chance of failing, Σ_alternatives e^{θ·F} P(lost) / Σ e^{θ·F}. With ``n_aims`` 0 the
 observed shot is one candidate scored at where it came down, the classic conditional
-model. Every candidate's features are expected windows (:mod:`.continuation`).
+model (a failed ball of unknown landing then is the alternatives' expectation weighted by their chances of
+failing). Every candidate's features are expected windows (:mod:`.continuation`).
 """
 
 from __future__ import annotations
@@ -89,8 +90,8 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     alt_valid = alternatives.valid & np.isfinite(alt_features).all(axis=-1)
 
     if m == 0:
-        return _single(shots, rows, names, proposal, outcomes, continuation, observed, censored, alt_features,
-                       alt_valid, log_density)
+        return _single(shots, rows, names, proposal, outcomes, continuation, observed, censored, alternatives,
+                       alt_features, alt_valid)
 
     # Latent aims around where the observed ball came down (only strokes whose landing is known).
     sigma = outcomes.sigma(shots, rows, speed[:, None])[:, 0]
@@ -173,8 +174,8 @@ def expected_windows(shots: StrokeShots, rows: np.ndarray, candidates: Shots, na
     return lost[..., None] * failed + won[..., None] * winner + returned[..., None] * after
 
 
-def _single(shots, rows, names, proposal, outcomes, continuation, observed, censored, alt_features, alt_valid,
-            log_density) -> ChoiceSets:
+def _single(shots, rows, names, proposal, outcomes, continuation, observed, censored, alternatives, alt_features,
+            alt_valid) -> ChoiceSets:
     """The classic conditional sets: the observed shot, scored where it came down, against its alternatives."""
     aim_x = np.clip(np.nan_to_num(observed.aim_x, nan=HALF_LENGTH / 2), INSET, HALF_LENGTH - INSET)
     aim_y = np.clip(np.nan_to_num(observed.aim_y), -HALF_WIDTH + INSET, HALF_WIDTH - INSET)
@@ -185,6 +186,11 @@ def _single(shots, rows, names, proposal, outcomes, continuation, observed, cens
     else:
         shot = Shots(aim_x, aim_y, observed.speed, observed.velocity, np.ones_like(aim_x, dtype=bool))
     own = expected_windows(shots, rows, shot, names, outcomes, continuation)
+    if censored.any():  # a failed ball of unknown landing: the alternatives' expectation, weighted by failing
+        lost = outcomes.predict(shots, rows[censored], _take(alternatives, censored))[1]
+        weight = np.where(alt_valid[censored], lost, 0.0)
+        total = np.maximum(weight.sum(axis=1, keepdims=True), 1e-12)
+        own[censored, 0] = np.einsum("nk,nkd->nd", weight / total, np.nan_to_num(alt_features[censored]))
     options = np.concatenate([own, alt_features], axis=1)
     weight = np.concatenate([np.zeros((len(rows), 1)), np.where(alt_valid, 0.0, -np.inf)], axis=1)
     keep = np.isfinite(own).all(axis=(1, 2))
