@@ -76,7 +76,13 @@ def run(args: argparse.Namespace) -> int:
     top = sorted(weights, key=lambda name: -abs(weights[name]["per_std"]))[:5]
     say(args, f"{args.method.upper()} horizon {args.horizon}: {payload['diagnostics']['n_windows']} expert "
               f"windows -> {args.json}")
-    say(args, "  largest weights per std: " + ", ".join(f"{n} {weights[n]['per_std']:+.3f}" for n in top))
+    say(args, "  largest weights per std: " + ", ".join(
+        f"{n} {weights[n]['per_std']:+.3f}{' (uncertain: its interval covers 0)' if weights[n]['uncertain'] else ''}"
+        for n in top))
+    for kind, meaning in payload["reference"].items():
+        say(args, f"  {kind}: {meaning}")
+    if args.bootstrap == 0:
+        say(args, "  no intervals: --bootstrap N gives them and marks the weights whose sign the data cannot tell")
     for warning in payload["diagnostics"]["warnings"]:
         say(args, f"  warning: {warning}")
     return EXIT_OK

@@ -22,13 +22,16 @@ from sklearn.base import BaseEstimator, clone
 from sklearn.utils.validation import check_is_fitted
 
 from ..errors import FitError, FitWarning
-from ..features import compute_features
+from ..features import CELL_FEATURES, compute_features
 from ..strokes import validate_strokes
 from ..windows import check_horizon, window_means, window_members
 from .data import StrokeData, prepare_strokes
 from .result import IRLResult
 from .scaling import FeatureScale, column_moments
 from .weights import reported_weights
+
+UNPLAYED_CELL_STD = float(np.sqrt(1 / 9 * 8 / 9))
+"""Std given to a table cell no fitted stroke landed in (a cell landed in one time in nine)."""
 
 
 class IRLEstimator(BaseEstimator):
@@ -128,10 +131,24 @@ class IRLEstimator(BaseEstimator):
             problem, scale, info = build(rng)
             self._finish(problem, scale, horizon, (), (), info, rng, started, notes)
 
-    def _scale_and_select(self, parts, names, *, centred: bool = True) -> tuple[FeatureScale, list[int]]:
-        """Give the scale of the rows of ``parts`` without constant features (warned about) and the columns kept."""
+    def _scale_and_select(self, parts, names, *, centred: bool = True,
+                          cells_vary: bool = False) -> tuple[FeatureScale, list[int]]:
+        """Give the scale of the rows of ``parts`` without constant features (warned about) and the columns kept.
+
+        With ``cells_vary`` (sampled alternatives land in every cell) a table cell the players never
+        played stays in the fit, at the std of a cell hit one time in nine: never playing there is a choice.
+        """
         full = FeatureScale.of(parts, names, centred=centred)
         constant = full.constant()
+        if cells_vary and any(c in full.names for c in CELL_FEATURES):
+            unplayed = [c for c in constant if c in CELL_FEATURES]
+            std = full.std.copy()
+            for name in unplayed:
+                std[full.names.index(name)] = UNPLAYED_CELL_STD
+                warnings.warn(f"feature '{name}': the fitted players never played there; kept, at the std of a cell "
+                              f"played one time in nine.", FitWarning, stacklevel=3)
+            full = FeatureScale(full.names, full.mean, std, full.centred)
+            constant = [c for c in constant if c not in unplayed]
         for name in constant:
             value = full.mean[full.names.index(name)]
             warnings.warn(f"feature '{name}' is constant ({value:.4g}) in the fitted data: left out.", FitWarning,

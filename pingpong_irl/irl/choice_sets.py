@@ -4,7 +4,8 @@ At each fitted stroke the player chose a shot among the alternatives of the prop
 (:class:`~.shots.ShotProposal`) by its expected window value. What was recorded is not the
 aimed shot but where the ball went: the aim plus an execution error. So the observed shot
 enters as a distribution of aims (``n_aims`` draws from the error kernel around where it
-came down, with the speed's and, without trusted launches, the elevation's errors), and the
+came down, with the speed's and, without trusted launches, the elevation's errors; uniform
+in the source's placement cell where only that is recorded), and the
 likelihood of a stroke is
 
     P(recorded | state) = Σ_aims e^{θ·F} κ / Σ_options w e^{θ·F},
@@ -101,6 +102,19 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     kernel = log_x + log_y
     alt_kernel = (_normal_log_density(alternatives.aim_x, centre_x, sigma, 0.0, HALF_LENGTH)
                   + _normal_log_density(alternatives.aim_y, centre_y, sigma, -HALF_WIDTH, HALF_WIDTH))
+    mass = _log_mass(centre_x, sigma, 0.0, HALF_LENGTH) + _log_mass(centre_y, sigma, -HALF_WIDTH, HALF_WIDTH)
+    box = shots.landing_box[rows]
+    boxed = np.isfinite(box).all(axis=1)
+    if boxed.any():  # only the source's placement cell is recorded: the aim lies anywhere in it
+        low, high = box[boxed][:, [0, 2]], box[boxed][:, [1, 3]]
+        aim_x[boxed] = rng.uniform(low[:, :1], high[:, :1], (int(boxed.sum()), m))
+        aim_y[boxed] = rng.uniform(low[:, 1:], high[:, 1:], (int(boxed.sum()), m))
+        log_area = -np.log(np.prod(high - low, axis=1))[:, None]
+        kernel[boxed] = log_area
+        inside = ((alternatives.aim_x[boxed] >= low[:, :1]) & (alternatives.aim_x[boxed] <= high[:, :1])
+                  & (alternatives.aim_y[boxed] >= low[:, 1:]) & (alternatives.aim_y[boxed] <= high[:, 1:]))
+        alt_kernel[boxed] = np.where(inside, log_area, -np.inf)
+        mass[boxed] = 0.0
     if launches:
         spread = np.maximum(SPEED_ERROR * speed, 1e-3)
         aim_speed, log_s = _truncated_normal(rng, speed, spread, low, top, m)
@@ -134,7 +148,6 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
 
     # Chosen: the aims (their mean, times the kernel's mass on the table and the proposal's density), or, for a
     # failed ball with no known landing, the alternatives weighted by their chance of failing.
-    mass = _log_mass(centre_x, sigma, 0.0, HALF_LENGTH) + _log_mass(centre_y, sigma, -HALF_WIDTH, HALF_WIDTH)
     chosen_weight = np.where(aim_valid, (mass + log_density - np.log(m))[:, None], -np.inf)
     lost = outcomes.predict(shots, rows, alternatives)[1]
     width = max(m, k)
@@ -237,4 +250,5 @@ def _log_mass(mean: np.ndarray, std: np.ndarray, low, high) -> np.ndarray:
     """Give log P(low ≤ X ≤ high) for X ~ N(mean, std²)."""
     std = np.maximum(std, 1e-9)
     upper, lower = log_ndtr((high - mean) / std), log_ndtr((low - mean) / std)
-    return upper + np.log1p(-np.exp(np.minimum(lower - upper, -1e-300)))
+    with np.errstate(divide="ignore"):  # an empty interval has mass 0: log 0 = −inf is the answer
+        return upper + np.log1p(-np.exp(np.minimum(lower - upper, -1e-300)))

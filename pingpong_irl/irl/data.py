@@ -14,6 +14,8 @@ from ..features import check_feature_names, compute_features
 from ..strokes import rally_codes, validate_strokes
 from ..windows import window_means, window_members
 
+MOSTLY_MISSING = 0.5
+"""Share of the fitted players' rally strokes above which a missing feature is left out of a default fit."""
 MISSING_WARNING = 0.2
 """Share of the experts' strokes left out for missing feature values above which a fit warns."""
 
@@ -51,6 +53,10 @@ def prepare_strokes(strokes: pd.DataFrame, experts, baseline, horizon: int, feat
     computed = compute_features(table, validate=False)
     names = _chosen_features(features, computed.values.columns, computed.unavailable)
     experts, baseline = resolve_players(table, experts, baseline, needs_baseline)
+    fitted = np.isin(table["hitter"].to_numpy(dtype=object), experts + baseline)
+    left_out = {}
+    if features is None:  # default: every available feature, but not those most fitted strokes lack
+        names, left_out = _drop_mostly_missing(computed.values, names, fitted & (table["stroke_index"].to_numpy() > 0))
     values = computed.values[list(names)].to_numpy(dtype=float)
     members = window_members(table, horizon if windows else 1)
     means = window_means(values, members)
@@ -77,10 +83,31 @@ def prepare_strokes(strokes: pd.DataFrame, experts, baseline, horizon: int, feat
                        f"usable stroke of the same player in its rally ({int((is_expert & ~finite).sum())} left out "
                        f"for missing features{missing}); too few strokes for this horizon.")
     rally = rally_codes(table)
-    info = {"unavailable": dict(computed.unavailable), "dropped_windows": dropped,
+    info = {"unavailable": dict(computed.unavailable), "left_out_mostly_missing": left_out,
+            "dropped_windows": dropped,
             "n_strokes": len(table), "feature_notes": list(computed.notes)}
     return StrokeData(table, names, values, members, means, rally, expert_rows, baseline_rows, experts, baseline,
                       info)
+
+
+def _drop_mostly_missing(values: pd.DataFrame, names, rows: np.ndarray) -> tuple[tuple[str, ...], dict]:
+    """Give the features without those missing on more than :data:`MOSTLY_MISSING` of ``rows``, and a note of each.
+
+    A feature a source records only for some strokes (Lyon's hit position, hence
+    ``angle_lateral``, only for serves) would otherwise leave out every stroke without it.
+    """
+    if not rows.any():
+        return tuple(names), {}
+    missing = values.loc[rows, list(names)].isna().mean()
+    dropped = {name: f"missing for {share:.0%} of the fitted players' rally strokes" for name, share in
+               missing.items() if share > MOSTLY_MISSING}
+    kept = tuple(n for n in names if n not in dropped)
+    if not kept:
+        return tuple(names), {}
+    for name, reason in dropped.items():
+        warnings.warn(f"feature '{name}' is {reason}: left out of the fit (--features {name} fits it on the strokes "
+                      f"that have it).", FitWarning, stacklevel=4)
+    return kept, dropped
 
 
 def _missing_note(means: np.ndarray, rows: np.ndarray, names) -> str:

@@ -28,6 +28,9 @@ from .states import StateScale, stroke_states
 
 __all__ = ["ShotSampler", "landing_error"]
 
+MIN_CHOICE_SETS = 30
+"""Fewest expert strokes (choice sets) a sampled fit learns from: fewer give weights that mean nothing."""
+
 
 class ShotSampler(BaseEstimator):
     """How RE draws the alternatives of each expert stroke and estimates what they lead to.
@@ -117,7 +120,7 @@ class ShotSampler(BaseEstimator):
 def fit_choice_sets(alternatives, data, horizon: int, scale_and_select, rng: np.random.Generator):
     """Fit the sampled-alternatives strategy on a fit's strokes and give the experts' choice sets.
 
-    ``data`` is the fit's :class:`~.data.StrokeData`; ``scale_and_select(windows, names)`` the
+    ``data`` is the fit's :class:`~.data.StrokeData`; ``scale_and_select(windows, names, cells_vary=True)`` the
     estimator's standardisation (which leaves constant features out). Gives (sets, scale, names,
     fitted sampler, info). Serves are left out unless the strategy includes them.
     """
@@ -135,14 +138,14 @@ def fit_choice_sets(alternatives, data, horizon: int, scale_and_select, rng: np.
         raise FitError(f"experts: {len(expert_rows)} usable expert strokes besides serves; sampled alternatives "
                        f"need at least two (--include-serves fits serves too).")
     rows = np.concatenate([expert_rows, baseline_rows])
-    scale, keep = scale_and_select(data.windows[rows], data.names)
+    scale, keep = scale_and_select(data.windows[rows], data.names, cells_vary=True)
     names = [data.names[i] for i in keep]
     sampler.fit(data.strokes, select_columns(data.values, keep), data.members, rows, expert_rows, int(horizon),
                 int(rng.integers(2**31)))
     sets = sampler.choice_sets(data.strokes, expert_rows, names, rng)
-    if len(sets.rows) < 2:
-        raise FitError(f"experts: {len(sets.rows)} of {len(expert_rows)} strokes give a choice set (a recorded "
-                       f"landing or a failure); expected at least two.")
+    if len(sets.rows) < MIN_CHOICE_SETS:
+        raise FitError(f"experts: {len(sets.rows)} of {len(expert_rows)} rally strokes give a choice set (a recorded "
+                       f"landing or a failure), too few to learn a reward from; expected at least {MIN_CHOICE_SETS}.")
     info = {"n_windows": len(sets.rows), "n_baseline": int(np.isfinite(sets.options_log_weight).sum()),
             "alternatives": {**sampler.describe(), **sets.info},
             "serves_left_out": int(len(data.expert_rows) - len(expert_rows)),

@@ -67,7 +67,10 @@ class StrokeShots:
     """(n, 3) launch velocity, hitter's frame (NaN where not recorded)."""
     landing: np.ndarray
     """(n, 2) where the ball came down, hitter's frame: the recorded bounce, for a failed ball the flight model's
-    landing of its launch when launches are trusted; NaN where unknown."""
+    landing of its launch when launches are trusted, the centre of the source's placement cell where only that
+    is recorded; NaN where unknown."""
+    landing_box: np.ndarray
+    """(n, 4) x low, x high, y low, y high of the placement cell where only the cell is recorded (NaN elsewhere)."""
     outcome: np.ndarray
     """Outcome codes (:data:`pingpong_irl.features.OUTCOME_CODES`)."""
     states: np.ndarray
@@ -93,6 +96,10 @@ class StrokeShots:
         hit = np.stack([sign * col["hit_x"], sign * col["hit_y"], col["hit_z"]], axis=-1)
         velocity = np.stack([sign * col["vx"], sign * col["vy"], col["vz"]], axis=-1)
         landing = np.stack([sign * col["bounce_x"], sign * col["bounce_y"]], axis=-1)
+        box = _cell_boxes(strokes, receiver_forehand(strokes))
+        by_cell = ~np.isfinite(landing).all(axis=1) & np.isfinite(box).all(axis=1)
+        landing[by_cell] = np.column_stack([box[by_cell, :2].mean(axis=1), box[by_cell, 2:].mean(axis=1)])
+        box[~by_cell] = np.nan
         outcome = strokes["outcome"].cat.codes.to_numpy()
         has_launch = bool(np.isfinite(velocity if rows is None else velocity[rows]).all(axis=1).any())
         if trusted_launch:
@@ -110,7 +117,7 @@ class StrokeShots:
         scale = StateScale.of(values if rows is None else values[rows], columns) if state_scale is None \
             else state_scale
         folds = rally_codes(strokes) % max(int(n_folds), 1)
-        return cls(strokes, sign, hit, velocity, landing, outcome, scale.transform(values), columns, folds,
+        return cls(strokes, sign, hit, velocity, landing, box, outcome, scale.transform(values), columns, folds,
                    receiver_forehand(strokes), _player_codes(strokes, player_codes), has_launch, trusted_launch)
 
     @property
@@ -239,6 +246,27 @@ class ShotProposal:
             if self.elevation == "uniform":
                 out["elevation_range"] = list(self.elevation_range_)
         return out
+
+
+def _cell_boxes(strokes: pd.DataFrame, forehand: np.ndarray) -> np.ndarray:
+    """Give (n, 4) bounds of each stroke's recorded placement cell in the hitter's frame (NaN without a cell).
+
+    Cells are thirds of the receiver's half along x (short = nearest the net) and across y,
+    side 0 the receiver's forehand (:func:`pingpong_irl.table.cell_indices`).
+    """
+    box = np.full((len(strokes), 4), np.nan)
+    if "bounce_cell" not in strokes.columns:
+        return box
+    code = strokes["bounce_cell"].cat.codes.to_numpy()
+    known = code >= 0
+    depth, side = code // 3, code % 3
+    third_x, third_y = HALF_LENGTH / 3.0, 2.0 * HALF_WIDTH / 3.0
+    # fh·y lies in [W − (side + 1)·third, W − side·third]: y = fh·(that) (fh = −1 turns the interval round).
+    upper, lower = HALF_WIDTH - side * third_y, HALF_WIDTH - (side + 1) * third_y
+    y_low = np.where(forehand > 0, lower, -upper)
+    y_high = np.where(forehand > 0, upper, -lower)
+    box[known] = np.column_stack([depth * third_x, (depth + 1) * third_x, y_low, y_high])[known]
+    return box
 
 
 def player_codes(strokes: pd.DataFrame) -> dict[str, int]:
