@@ -23,6 +23,7 @@ COMMANDS = (
     "load",
     "simulate",
     "infer",
+    "horizons",
     "cluster",
     "players",
     "report",
