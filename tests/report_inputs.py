@@ -24,7 +24,7 @@ SCENARIO = {
         {"id": "returner", "handedness": "left", "horizon": 1, "rationality": 4.0, "execution_noise": 0.06,
          "weights": {"edge_side": 0.8, "won": 2.0, "lost": -2.0}},
     ],
-    "matches": [{"players": ["server", "returner"], "rallies": 8}],
+    "matches": [{"players": ["server", "returner"], "rallies": 40}],
 }
 
 

@@ -30,7 +30,7 @@ def test_infer_writes_the_documented_json(tmp_path, strokes_file, capsys):
     result = json.loads(out.read_text())
     assert result["method"] == "re" and result["horizon"] == 2
     assert result["experts"] == ["expert"] and result["baseline"] == ["coach", "novice"]
-    assert set(result["weights"]["ball_speed"]) == {"per_std", "raw", "ci"}
+    assert set(result["weights"]["ball_speed"]) == {"per_std", "raw", "ci", "uncertain"}
     assert result["weights"]["ball_speed"]["ci"] is None
     assert set(result["feature_scale"]["ball_speed"]) == {"mean", "std"}
     assert result["diagnostics"]["solver"] == "L-BFGS-B" and "log_likelihood" in result["diagnostics"]

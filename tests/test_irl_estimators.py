@@ -122,7 +122,7 @@ def test_the_result_dictionary_has_the_documented_shape(toy):
     assert {"method", "horizon", "experts", "baseline", "weights", "feature_scale", "diagnostics"} <= set(out)
     assert out["method"] == "mmg" and out["horizon"] == 2 and out["experts"] == ["expert"]
     entry = out["weights"]["opp_distance"]
-    assert set(entry) == {"per_std", "raw", "ci"} and len(entry["ci"]) == 2
+    assert set(entry) == {"per_std", "raw", "ci", "uncertain"} and len(entry["ci"]) == 2
     assert set(out["feature_scale"]["opp_distance"]) == {"mean", "std"}
     assert "opp_distance" in est.summary() and "MMG" in est.summary()
 
@@ -169,7 +169,7 @@ def test_an_expert_in_the_baseline_is_an_error(toy):
 
 
 def test_too_few_strokes_for_the_horizon_is_an_error():
-    strokes = boltzmann_toy(50, rally_length=2, random_state=0).strokes  # one shot each per rally
+    strokes = boltzmann_toy(150, rally_length=2, random_state=0).strokes  # one shot each per rally
     with pytest.raises(FitError, match="horizon 2"):
         MaxMarginStateIRL(horizon=2).fit(strokes, "expert")
     MaxMarginStateIRL(horizon=1).fit(strokes, "expert")
