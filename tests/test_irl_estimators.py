@@ -18,14 +18,18 @@ from pingpong_irl import (
     window_means,
     window_members,
 )
-from pingpong_irl.errors import FitError
+from pingpong_irl.errors import FitError, ParameterError
+from pingpong_irl.irl import ShotSampler
 from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
 
-FAST_RE = dict(n_alternatives=8, random_state=0)
+FAST_RE = dict(alternatives=ShotSampler(n_alternatives=8), random_state=0)
+FAST_SAMPLED = dict(alternatives=ShotSampler(n_alternatives=6, n_aims=4), random_state=0)
 ESTIMATORS = {
-    "mmg": lambda **kw: MaxMarginGameIRL(**kw),
-    "mms": lambda **kw: MaxMarginStateIRL(**kw),
-    "mms_soft": lambda **kw: MaxMarginStateIRL(variant="soft", **kw),
+    "mmg": lambda **kw: MaxMarginGameIRL(alternatives="players", **kw),
+    "mms": lambda **kw: MaxMarginStateIRL(alternatives="players", variant="source", **kw),
+    "mms_soft": lambda **kw: MaxMarginStateIRL(alternatives="players", variant="soft", **kw),
+    "mmg_sampled": lambda **kw: MaxMarginGameIRL(**FAST_SAMPLED, **kw),
+    "mms_sampled": lambda **kw: MaxMarginStateIRL(**FAST_SAMPLED, **kw),
     "re_sampled": lambda **kw: RelativeEntropyIRL(**FAST_RE, **kw),
     "re_players": lambda **kw: RelativeEntropyIRL(alternatives="players", **kw),
 }
@@ -61,7 +65,7 @@ def test_parameters_round_trip_through_get_params_set_params_and_clone(name):
 def test_init_stores_parameters_untouched_and_fit_checks_them(toy):
     est = MaxMarginStateIRL(variant="nonsense", k_neighbors=-1)
     assert est.variant == "nonsense" and est.k_neighbors == -1
-    with pytest.raises(FitError, match="variant"):
+    with pytest.raises(ParameterError, match="variant"):
         est.fit(toy.strokes, "expert")
 
 
@@ -118,7 +122,7 @@ def test_the_result_dictionary_has_the_documented_shape(toy):
     assert {"method", "horizon", "experts", "baseline", "weights", "feature_scale", "diagnostics"} <= set(out)
     assert out["method"] == "mmg" and out["horizon"] == 2 and out["experts"] == ["expert"]
     entry = out["weights"]["opp_distance"]
-    assert set(entry) == {"per_std", "raw", "ci"} and len(entry["ci"]) == 2
+    assert set(entry) == {"per_std", "raw", "ci", "uncertain"} and len(entry["ci"]) == 2
     assert set(out["feature_scale"]["opp_distance"]) == {"mean", "std"}
     assert "opp_distance" in est.summary() and "MMG" in est.summary()
 
@@ -165,7 +169,7 @@ def test_an_expert_in_the_baseline_is_an_error(toy):
 
 
 def test_too_few_strokes_for_the_horizon_is_an_error():
-    strokes = boltzmann_toy(50, rally_length=2, random_state=0).strokes  # one shot each per rally
+    strokes = boltzmann_toy(150, rally_length=2, random_state=0).strokes  # one shot each per rally
     with pytest.raises(FitError, match="horizon 2"):
         MaxMarginStateIRL(horizon=2).fit(strokes, "expert")
     MaxMarginStateIRL(horizon=1).fit(strokes, "expert")
@@ -247,7 +251,8 @@ def test_held_out_log_likelihood_beats_a_reward_that_knows_nothing(toy):
     est = RelativeEntropyIRL(horizon=1, features=TOY_FEATURES, **FAST_RE).fit(toy.strokes, "expert")
     held_out = boltzmann_toy(300, random_state=99).strokes
     ll = est.log_likelihood(held_out)
-    assert ll > -np.log(9) + 0.1  # a flat reward gives every one of the 9 candidates 1/9
+    flat = est.log_likelihood(held_out, weights={name: 0.0 for name in TOY_FEATURES})  # the same choice sets
+    assert ll > flat + 0.1
     per_stroke = est.log_likelihood(held_out, per_stroke=True)
     shots = ((held_out["hitter"] == "expert") & (held_out["stroke_index"] > 0)).sum()  # serves are not scored
     assert len(per_stroke) == shots == 225 and per_stroke.mean() == pytest.approx(ll)
@@ -258,7 +263,7 @@ def test_held_out_log_likelihood_beats_a_reward_that_knows_nothing(toy):
 
 def test_log_likelihood_is_refused_where_the_method_defines_none(toy):
     est = _fit("re_players", toy.strokes)
-    with pytest.raises(FitError, match="alternatives='sampled'"):
+    with pytest.raises(FitError, match="sampled alternatives"):
         est.log_likelihood(toy.strokes)
 
 
@@ -267,8 +272,10 @@ def test_a_greedy_player_is_not_made_to_look_far_sighted():
     # regressed over every player's (the random novice's among them), H = 2 looked 0.23 nats
     # per shot better; regressed over its own strokes, 0.14 nats worse.
     train, held = boltzmann_toy(1500, random_state=5).strokes, boltzmann_toy(800, random_state=6).strokes
-    ll = {h: RelativeEntropyIRL(horizon=h, features=TOY_FEATURES, n_alternatives=16, random_state=0)
-          .fit(train, "expert").log_likelihood(held, per_stroke=True, random_state=1) for h in (1, 2)}
+    ll = {h: RelativeEntropyIRL(horizon=h, features=TOY_FEATURES, alternatives=ShotSampler(n_alternatives=16),
+                                random_state=0).fit(train, "expert").log_likelihood(held, per_stroke=True,
+                                                                                    random_state=1)
+          for h in (1, 2)}
     assert ll[1].index.equals(ll[2].index)  # the same shots scored at every horizon
     assert ll[2].mean() < ll[1].mean() + 0.02
 

@@ -23,6 +23,8 @@ COMMANDS = (
     "load",
     "simulate",
     "infer",
+    "horizons",
+    "cluster",
     "players",
     "report",
     "demo",
