@@ -20,38 +20,82 @@ rationality = 8.0
 execution_noise = 0.04
 weights = { cell_long_bh = 1.0, opp_distance = 1.0, won = 3.0, lost = -3.0 }
 [[players]]
+id = "expert_2"
+horizon = 2
+rationality = 8.0
+execution_noise = 0.04
+handedness = "left"
+weights = { cell_long_bh = 0.8, opp_distance = 1.2, won = 3.0, lost = -3.0 }
+[[players]]
 id = "naive_1"
 rationality = 2.0
 execution_noise = 0.1
 weights = { cell_mid_mid = 0.5, won = 2.0, lost = -2.0 }
+[[players]]
+id = "naive_2"
+rationality = 2.0
+execution_noise = 0.1
+weights = { edge_side = 0.5, won = 2.0, lost = -2.0 }
 [[matches]]
 players = ["expert_1", "opponent"]
-rallies = 40
+rallies = 60
+[[matches]]
+players = ["expert_2", "opponent"]
+rallies = 60
 [[matches]]
 players = ["naive_1", "opponent"]
+rallies = 40
+[[matches]]
+players = ["naive_2", "opponent"]
 rallies = 40
 """
 
 
-@pytest.mark.slow
-def test_the_demo_writes_its_outputs_and_a_summary(tmp_path, capsys):
-    scenario = tmp_path / "small.toml"
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory):
+    """Run the quick demo twice into the same folder (the second run replaces the first's output)."""
+    root = tmp_path_factory.mktemp("demo")
+    scenario = root / "small.toml"
     scenario.write_text(SMALL)
-    out = tmp_path / "demo"
-    assert main(["demo", "--scenario", str(scenario), "--out", str(out), "--quiet"]) == 0
-    assert {p.name for p in out.iterdir()} == {"strokes.parquet", "strokes.truth.json", "summary.json",
-                                               "summary.txt"}
+    out = root / "demo"
+    out.mkdir()
+    (out / "notes.txt").write_text("the analyst's own file")
+    codes = [main(["demo", "--scenario", str(scenario), "--out", str(out), "--quick", "--quiet", "--n-jobs", "1"])
+             for _ in range(2)]
+    return out, codes
+
+
+@pytest.mark.slow
+def test_the_demo_reruns_into_its_own_folder_and_leaves_other_files_alone(demo_run):
+    out, codes = demo_run
+    assert codes == [0, 0]
+    assert (out / "notes.txt").read_text() == "the analyst's own file"
+    written = {p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file()}
+    assert {"index.html", "report.json", "strokes.parquet", "strokes.truth.json", "summary.json", "summary.txt",
+            "horizons.json", "cluster.json"} <= written
+    assert any(name.startswith("figures/") and name.endswith(".png") for name in written)
+    assert not any(".report-staging" in name for name in written)
+
+
+@pytest.mark.slow
+def test_the_demo_answers_each_question_against_the_truth(demo_run):
+    out, _ = demo_run
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary["methods"]) == {"re", "mms", "mmg"}
-    assert set(summary["horizons"]) == {"expert_1", "naive_1"}
-    for found in summary["horizons"].values():  # every pick comes with its intervals and a verdict
-        assert len(found["difference_interval_95"]) == 2
-        assert found["clear"] == (not found["not_distinguishable_from"])
-        assert all(low <= high for low, high in found["difference_interval_95"].values())
-    assert -1.0 <= summary["expert_rewards"]["expert_1"]["cosine_to_truth"] <= 1.0
     assert summary["scenario"] == "small.toml"
-    assert main(["demo", "--scenario", str(scenario), "--out", str(out), "--quiet"]) == 1  # outputs exist
-    assert "--force" in capsys.readouterr().err
+    assert summary["experts"] == ["expert_1", "expert_2"] and summary["novices"] == ["naive_1", "naive_2"]
+    # the experts' shared reward is recovered from the simulated strokes
+    assert summary["rewards"]["experts_against_novices"]["re"]["H1"] >= 0.6
+    for player, found in summary["horizons"].items():  # each verdict is a horizon the study compared, or none
+        assert found["true_horizon"] == (2 if player.startswith("expert") else 1)
+        assert found["best_horizon"] in (None, 1, 2)
+        assert found["reason"]
+    assignments = summary["cluster"]["assignments"]
+    assert set(assignments) == {"expert_1", "expert_2", "naive_1", "naive_2"}
+    text = (out / "summary.txt").read_text()
+    assert "Who plans how far ahead" in text and str(out / "index.html") in text
+    page = (out / "index.html").read_text()
+    for section in ("How far ahead players plan", "Which players share a style"):
+        assert section in page
 
 
 def test_the_demo_refuses_a_missing_scenario(tmp_path, capsys):
