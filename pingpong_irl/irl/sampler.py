@@ -11,6 +11,7 @@ drawn within the recorded range and the fit says so.
 
 from __future__ import annotations
 
+import hashlib
 import warnings
 
 import numpy as np
@@ -27,6 +28,15 @@ from .shots import ELEVATION_METHODS, FLIGHT_MODEL_TOLERANCE, TOPSPIN_LIMITS, Sh
 from .states import StateScale, stroke_states
 
 __all__ = ["ShotSampler", "landing_error"]
+
+_SHARED = ("flight_model_check_", "state_scale_", "state_columns_", "trusted_launch_", "player_codes_", "proposal_",
+           "outcomes_", "warning_")
+"""Fitted attributes that do not depend on the features or the horizon: shared by fits on the same strokes."""
+_FITTED: dict[tuple, dict] = {}
+_FITTED_LIMIT = 24
+"""Memo of the feature-independent part of recent fits (studies refit the same strokes per horizon and feature
+set); exact: an entry is used only for the same strokes, rows, settings and seed. Fitted parts are never changed
+after their fit."""
 
 MIN_CHOICE_SETS = 30
 """Fewest expert strokes (choice sets) a sampled fit learns from: fewer give weights that mean nothing."""
@@ -64,6 +74,27 @@ class ShotSampler(BaseEstimator):
             continuation_rows: np.ndarray, horizon: int, random_state: int = 0) -> ShotSampler:
         """Learn the proposal and outcome model from ``rows`` and the continuation from ``continuation_rows``."""
         check_parameters(self)
+        key = self._fit_key(strokes, rows, continuation_rows, random_state)
+        fitted = _FITTED.get(key)
+        if fitted is None:
+            self._fit_shots(strokes, rows, continuation_rows, random_state)
+            _FITTED[key] = {name: getattr(self, name) for name in _SHARED}
+            while len(_FITTED) > _FITTED_LIMIT:
+                _FITTED.pop(next(iter(_FITTED)))
+        else:
+            for name, value in fitted.items():
+                setattr(self, name, value)
+            if self.warning_ is not None:
+                warnings.warn(self.warning_, FitWarning, stacklevel=2)
+        self.horizon_ = int(horizon)
+        shots = self.shots_of(strokes) if horizon > 1 else None
+        self.continuation_ = (Continuation(self.k_neighbors, random_state).fit(shots, values, members,
+                                                                               continuation_rows)
+                              if horizon > 1 else None)
+        return self
+
+    def _fit_shots(self, strokes, rows, continuation_rows, random_state) -> None:
+        """Learn the state scale, the launch trust, the proposal and the outcome model (none depend on features)."""
         error, compared = landing_error(strokes, rows)
         self.flight_model_check_ = {"median_landing_error_m": error, "landings_compared": compared,
                                     "tolerance_m": FLIGHT_MODEL_TOLERANCE}
@@ -71,6 +102,7 @@ class ShotSampler(BaseEstimator):
         if self.elevation == "ballistic":
             trusted = True
         elevation = self.elevation if self.elevation != "auto" else ("ballistic" if trusted else "uniform")
+        self.warning_ = None
         states = stroke_states(strokes)
         self.state_scale_ = StateScale.of(states.values.to_numpy(dtype=float)[rows], states.columns)
         self.state_columns_ = states.columns
@@ -80,10 +112,11 @@ class ShotSampler(BaseEstimator):
         self.proposal_ = ShotProposal(elevation, self.speed_range, self.elevation_range,
                                       random_state=random_state).fit(shots, rows, continuation_rows)
         if self.elevation == "auto" and elevation == "uniform" and compared:
-            warnings.warn(f"RE: the flight model lands the recorded launches a median {error:.2f} m from their "
-                          f"recorded bounces (above {FLIGHT_MODEL_TOLERANCE} m), so launches are not trusted: the "
-                          f"alternatives' elevations are drawn within the recorded range and a failed ball's landing "
-                          f"counts as unknown.", FitWarning, stacklevel=3)
+            self.warning_ = (f"RE: the flight model lands the recorded launches a median {error:.2f} m from their "
+                             f"recorded bounces (above {FLIGHT_MODEL_TOLERANCE} m), so launches are not trusted: the "
+                             f"alternatives' elevations are drawn within the recorded range and a failed ball's "
+                             f"landing counts as unknown.")
+            warnings.warn(self.warning_, FitWarning, stacklevel=4)
         clearance = None
         if self.trusted_launch_:
             observed = shots.observed(rows)
@@ -91,11 +124,15 @@ class ShotSampler(BaseEstimator):
             clearance = np.where(observed.valid & ~shots.failed[rows][:, None] & flown.valid,
                                  flown.net_clearance, np.nan)[:, 0]
         self.outcomes_ = OutcomeModel(n_folds=self.n_folds, random_state=random_state).fit(shots, rows, clearance)
-        self.horizon_ = int(horizon)
-        self.continuation_ = (Continuation(self.k_neighbors, random_state).fit(shots, values, members,
-                                                                               continuation_rows)
-                              if horizon > 1 else None)
-        return self
+
+    def _fit_key(self, strokes, rows, continuation_rows, random_state) -> tuple:
+        """Give what the feature-independent part of a fit depends on (the memo's key)."""
+        content = pd.util.hash_pandas_object(strokes, index=True).to_numpy()
+        digest = hashlib.sha256(content.tobytes())
+        for array in (rows, continuation_rows):
+            digest.update(np.asarray(array, dtype=np.int64).tobytes())
+        settings = tuple(sorted((k, repr(v)) for k, v in self.get_params().items() if k != "k_neighbors"))
+        return digest.hexdigest(), settings, int(random_state), strokes.shape
 
     def shots_of(self, strokes: pd.DataFrame) -> StrokeShots:
         """Give ``strokes`` as shots under the fitted state scale and launch trust."""
