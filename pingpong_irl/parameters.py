@@ -6,7 +6,8 @@ A constraint table maps a parameter name to one rule:
 * ``("int or None", low, high)`` / ``("float or None", low, high)``: the same, or None;
 * ``("choice", options)``: one of the options;
 * ``("bool",)``: True or False;
-* a callable ``check(value) -> str | None`` giving what was expected when the value is refused.
+* a callable ``check(value) -> str | None`` giving what was expected when the value is refused
+  (:func:`positive`, :func:`positive_or_none` and :func:`float_dtype` are the shared ones).
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ from __future__ import annotations
 import math
 from numbers import Integral, Real
 
-from .errors import ParameterError
+import numpy as np
+
+from .errors import FitError, ParameterError
 
 
 def check_parameters(estimator, table: dict | None = None) -> None:
@@ -26,6 +29,38 @@ def check_parameters(estimator, table: dict | None = None) -> None:
         if expected is not None:
             raise ParameterError(f"{type(estimator).__name__}: parameter {name!r} expected {expected}, "
                                  f"got {value!r}.")
+
+
+def make_from(methods: dict[str, type], method: str, params: dict):
+    """Give an unfitted ``methods[method](**params)``, refusing an unknown method or parameter by name."""
+    if method not in methods:
+        raise FitError(f"method: expected one of {', '.join(methods)}, got {method!r}.")
+    cls = methods[method]
+    unknown = sorted(set(params) - set(cls._get_param_names()))
+    if unknown:
+        raise FitError(f"{unknown[0]}: not a parameter of {cls.__name__}; expected one of "
+                       f"{', '.join(cls._get_param_names())}.")
+    return cls(**params)
+
+
+def positive(value) -> str | None:
+    """Refuse anything but a finite number above 0 (a scale, a concentration, a step)."""
+    ok = isinstance(value, Real) and not isinstance(value, bool) and math.isfinite(float(value)) and value > 0
+    return None if ok else "a finite number > 0"
+
+
+def positive_or_none(value) -> str | None:
+    """Refuse anything but None or a finite number above 0."""
+    return None if value is None or positive(value) is None else "a finite number > 0 or None"
+
+
+def float_dtype(value) -> str | None:
+    """Refuse anything but a name or type of the float32 or float64 dtype."""
+    try:
+        ok = np.dtype(value) in (np.float32, np.float64)
+    except TypeError:
+        ok = False
+    return None if ok else "'float32' or 'float64'"
 
 
 def _refusal(value, rule) -> str | None:

@@ -39,18 +39,24 @@ import warnings
 import numpy as np
 import pandas as pd
 from scipy.linalg import eigh
-from sklearn.base import BaseEstimator
 from sklearn.mixture import BayesianGaussianMixture
-from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
 from ..errors import FitError
 from ..irl import RelativeEntropyIRL
+from ..parameters import positive, positive_or_none
+from .base import ClusterEstimator
 from .likelihood import PlayerLikelihood, laplace_proposals, laplace_samples
 from .result import ClusterResult, canonical_labels, weights_table
 
 REPRESENTATIONS = ("weights", "re", "features")
 REDUCTIONS = ("noise-adjusted", "pca", None)
+COVARIANCE_TYPES = ("spherical", "diag", "tied", "full")
+
+
+def _components_rule(value) -> str | None:
+    whole = isinstance(value, int) and not isinstance(value, bool) and value >= 1
+    return None if value is None or value == "auto" or whole else "a whole number ≥ 1, 'auto' or None"
 
 
 def player_vectors(sets, players, representation: str = "weights", prior_scale: float = 1.0, bootstrap: int = 20,
@@ -88,10 +94,18 @@ def player_vectors(sets, players, representation: str = "weights", prior_scale: 
     return vectors, np.diag(np.maximum(np.mean(spreads ** 2, axis=0), 1e-12))
 
 
-class DPGMMClustering(BaseEstimator):
+class DPGMMClustering(ClusterEstimator):
     """DP-GMM over per-player vectors (see the module docstring)."""
 
-    def __init__(self, representation="features", reduce="noise-adjusted", n_components=3,
+    _parameter_constraints = {
+        "representation": ("choice", REPRESENTATIONS), "reduce": ("choice", REDUCTIONS),
+        "n_components": _components_rule, "covariance_type": ("choice", COVARIANCE_TYPES),
+        "noise_prior": ("bool",), "prior_strength": positive, "max_clusters": ("int", 1, None),
+        "weight_concentration_prior": positive, "bootstrap": ("int", 0, None), "n_init": ("int", 1, None),
+        "prior_scale": positive, "coarsening": positive_or_none,
+    }
+
+    def __init__(self, *, representation="features", reduce="noise-adjusted", n_components=3,
                  covariance_type="spherical", noise_prior=False, prior_strength=1.0, max_clusters=10,
                  weight_concentration_prior=1.0, bootstrap=20, n_init=5, prior_scale=1.0, coarsening=100.0,
                  random_state=None):
@@ -111,11 +125,10 @@ class DPGMMClustering(BaseEstimator):
 
     def fit(self, sets, players=None):
         """Group ``players`` (default: all in ``sets``) by their vectors; give ``self``."""
+        self._check_parameters()
         players = list(sets.players if players is None else players)
         if len(players) < 2:
             raise FitError(f"players: {len(players)} player(s); clustering needs two.")
-        if self.reduce not in REDUCTIONS:
-            raise FitError(f"reduce: expected 'noise-adjusted', 'pca' or None, got {self.reduce!r}.")
         rng = np.random.default_rng(self.random_state)
         vectors, noise = player_vectors(sets, players, self.representation, self.prior_scale, self.bootstrap,
                                         int(rng.integers(2**31)))
@@ -150,18 +163,10 @@ class DPGMMClustering(BaseEstimator):
                                            "components, with probability 1", "warnings": []}
         self.vectors_ = pd.DataFrame(vectors, index=players, columns=list(sets.names))
         self.mixture_ = mixture
-        self.result_ = ClusterResult(
+        return self._keep(ClusterResult(
             "dpgmm", pd.Series(labels, index=pd.Index(players, name="player"), name="cluster"),
             pd.DataFrame(co, index=players, columns=players), k_post, weights_table(samples, sets.scale),
-            diagnostics, self.get_params(deep=False), _Membership(self, order))
-        self.labels_ = self.result_.labels
-        self.n_clusters_ = self.result_.n_clusters
-        return self
-
-    def transfer(self, sets) -> pd.DataFrame:
-        """Give new players' component probabilities over the fitted clusters."""
-        check_is_fitted(self, "result_")
-        return self.result_.transfer(sets)
+            diagnostics, self.get_params(deep=False), _Membership(self, order)))
 
     def _projection(self, vectors: np.ndarray, noise: np.ndarray) -> np.ndarray:
         """Give the (d, k) projection of the centred vectors the mixture is fitted on."""

@@ -24,11 +24,11 @@ import pandas as pd
 from joblib import Parallel, delayed
 from scipy.optimize import linear_sum_assignment
 from scipy.special import logsumexp
-from sklearn.base import BaseEstimator
-from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
-from ..errors import FitError, FitWarning
+from ..errors import FitError, FitWarning, ParameterError
+from ..parameters import float_dtype, positive, positive_or_none
+from .base import ClusterEstimator
 from .crp import cluster_count_distribution
 from .likelihood import PlayerLikelihood, laplace_proposals
 from .metrics import split_rhat
@@ -39,7 +39,19 @@ RHAT_WARNING = 1.1
 """Split-R̂ above which the chains are reported as not having converged."""
 
 
-class DPMIRL(BaseEstimator):
+def _gamma_prior_rule(value) -> str | None:
+    try:
+        ok = value is None or (len(value) == 2 and all(positive(float(v)) is None for v in value))
+    except (TypeError, ValueError):
+        ok = False
+    return None if ok else "None or (shape, rate) of a Gamma prior, both positive"
+
+
+def _progress_rule(value) -> str | None:
+    return None if value is None or isinstance(value, bool) else "True, False or None"
+
+
+class DPMIRL(ClusterEstimator):
     """DPM-IRL over players' candidate sets (see the module docstring).
 
     ``alpha`` is the CRP concentration, fixed, or the start of its chain when
@@ -53,7 +65,14 @@ class DPMIRL(BaseEstimator):
     (None: when stderr is a terminal).
     """
 
-    def __init__(self, alpha=1.0, alpha_prior=None, prior_scale=1.0, coarsening=100.0, n_auxiliary=2, n_sweeps=1000,
+    _parameter_constraints = {
+        "alpha": positive, "alpha_prior": _gamma_prior_rule, "prior_scale": positive, "coarsening": positive_or_none,
+        "n_auxiliary": ("int", 1, None), "n_sweeps": ("int", 2, None), "burn_in": ("int or None", 0, None),
+        "thin": ("int", 1, None), "n_chains": ("int", 1, None), "step_size": positive, "birth_death": ("bool",),
+        "dtype": float_dtype, "n_jobs": ("int or None", None, None), "progress": _progress_rule,
+    }
+
+    def __init__(self, *, alpha=1.0, alpha_prior=None, prior_scale=1.0, coarsening=100.0, n_auxiliary=2, n_sweeps=1000,
                  burn_in=None, thin=1, n_chains=2, step_size=1.0, birth_death=True, dtype="float32", n_jobs=None,
                  progress=None, random_state=None):
         self.alpha = alpha
@@ -88,30 +107,15 @@ class DPMIRL(BaseEstimator):
                                        for c, seed in enumerate(seeds))
         self.traces_ = traces
         with threadpool_limits(limits=1, user_api="blas"):
-            self.result_ = _summarise(traces, likelihood, sets, settings, self.get_params(deep=False))
-        self.labels_ = self.result_.labels
-        self.n_clusters_ = self.result_.n_clusters
-        return self
-
-    def transfer(self, sets) -> pd.DataFrame:
-        """Give new players' posterior over the fitted clusters (see :meth:`ClusterResult.transfer`)."""
-        check_is_fitted(self, "result_")
-        return self.result_.transfer(sets)
+            return self._keep(_summarise(traces, likelihood, sets, settings, self.get_params(deep=False)))
 
     def _settings(self) -> SamplerSettings:
+        self._check_parameters()
         sweeps = int(self.n_sweeps)
         burn = sweeps // 2 if self.burn_in is None else int(self.burn_in)
-        if sweeps < 2 or not 0 <= burn < sweeps:
-            raise FitError(f"n_sweeps, burn_in: expected 0 ≤ burn_in < n_sweeps, got {burn} and {sweeps}.")
-        if not float(self.alpha) > 0 or not float(self.prior_scale) > 0:
-            raise FitError(f"alpha, prior_scale: expected positive numbers, got {self.alpha!r} and "
-                           f"{self.prior_scale!r}.")
-        if int(self.n_auxiliary) < 1 or int(self.n_chains) < 1 or int(self.thin) < 1:
-            raise FitError("n_auxiliary, n_chains, thin: expected whole numbers ≥ 1.")
+        if not burn < sweeps:
+            raise ParameterError(f"DPMIRL: parameter 'burn_in' expected fewer than n_sweeps ({sweeps}), got {burn}.")
         prior = None if self.alpha_prior is None else tuple(float(v) for v in self.alpha_prior)
-        if prior is not None and not (len(prior) == 2 and min(prior) > 0):
-            raise FitError(f"alpha_prior: expected (shape, rate) of a Gamma prior, both positive, got "
-                           f"{self.alpha_prior!r}.")
         return SamplerSettings(float(self.alpha), prior, float(self.prior_scale), int(self.n_auxiliary), sweeps,
                                burn, int(self.thin), float(self.step_size), bool(self.birth_death))
 

@@ -22,12 +22,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 from scipy.special import logsumexp
-from sklearn.base import BaseEstimator
 from sklearn.cluster import KMeans
-from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
 from ..errors import FitError
+from ..parameters import float_dtype, positive, positive_or_none
+from .base import ClusterEstimator
 from .dpgmm import DPGMMClustering
 from .likelihood import PlayerLikelihood, laplace_proposals, laplace_samples
 from .result import ClusterResult, canonical_labels, weights_table
@@ -35,10 +35,17 @@ from .result import ClusterResult, canonical_labels, weights_table
 CRITERIA = ("bic", "heldout")
 
 
-class EMIRL(BaseEstimator):
+class EMIRL(ClusterEstimator):
     """EM mixture of RE rewards over players' candidate sets (see the module docstring)."""
 
-    def __init__(self, n_clusters=None, max_clusters=6, criterion="bic", prior_scale=1.0, coarsening=100.0,
+    _parameter_constraints = {
+        "n_clusters": ("int or None", 1, None), "max_clusters": ("int", 1, None), "criterion": ("choice", CRITERIA),
+        "prior_scale": positive, "coarsening": positive_or_none, "n_init": ("int", 1, None),
+        "max_iter": ("int", 1, None), "tol": ("float", 0.0, None), "n_samples": ("int", 1, None),
+        "dtype": float_dtype,
+    }
+
+    def __init__(self, *, n_clusters=None, max_clusters=6, criterion="bic", prior_scale=1.0, coarsening=100.0,
                  n_init=3, max_iter=100, tol=1e-3, n_samples=1000, dtype="float32", random_state=None):
         self.n_clusters = n_clusters
         self.max_clusters = max_clusters
@@ -54,8 +61,7 @@ class EMIRL(BaseEstimator):
 
     def fit(self, sets, players=None):
         """Fit the mixture to ``players`` (default: all in ``sets``); give ``self``."""
-        if self.criterion not in CRITERIA:
-            raise FitError(f"criterion: expected one of {', '.join(CRITERIA)}, got {self.criterion!r}.")
+        self._check_parameters()
         rng = np.random.default_rng(self.random_state)
         with threadpool_limits(limits=1, user_api="blas"):
             lik = PlayerLikelihood(sets, players, dtype=np.dtype(self.dtype), coarsening=self.coarsening)
@@ -89,15 +95,7 @@ class EMIRL(BaseEstimator):
             elif len(choices) == 1:
                 chosen, k_post = choices[0], {choices[0]: 1.0}
             theta, pi, resp, total = fits[chosen]
-            self.result_ = self._result(lik, sets, theta, pi, resp, total, k_post, scores, rng)
-        self.labels_ = self.result_.labels
-        self.n_clusters_ = self.result_.n_clusters
-        return self
-
-    def transfer(self, sets) -> pd.DataFrame:
-        """Give new players' responsibilities over the fitted clusters (``new`` is 0: K is fixed)."""
-        check_is_fitted(self, "result_")
-        return self.result_.transfer(sets)
+            return self._keep(self._result(lik, sets, theta, pi, resp, total, k_post, scores, rng))
 
     def _best_run(self, lik: PlayerLikelihood, k: int, rng):
         """Give (θ (k, d), π, responsibilities (P, k), log-likelihood) of the best of ``n_init`` EM runs."""

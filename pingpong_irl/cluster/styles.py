@@ -6,6 +6,7 @@ import pandas as pd
 
 from ..errors import FitError
 from ..irl import candidate_sets
+from ..parameters import check_parameters, make_from
 from .dpgmm import DPGMMClustering
 from .dpm_irl import DPMIRL
 from .em import EMIRL
@@ -17,14 +18,7 @@ METHODS = {"dpgmm": DPGMMClustering, "dpm-irl": DPMIRL, "em": EMIRL}
 
 def make_clusterer(method: str, **params):
     """Give an unfitted clusterer for ``method`` ('dpgmm', 'dpm-irl' or 'em') with ``params``."""
-    if method not in METHODS:
-        raise FitError(f"method: expected one of {', '.join(METHODS)}, got {method!r}.")
-    cls = METHODS[method]
-    unknown = sorted(set(params) - set(cls._get_param_names()))
-    if unknown:
-        raise FitError(f"{unknown[0]}: not a parameter of {cls.__name__}; expected one of "
-                       f"{', '.join(cls._get_param_names())}.")
-    return cls(**params)
+    return make_from(METHODS, method, params)
 
 
 def cluster_styles(strokes: pd.DataFrame, method: str = "dpm-irl", players=None, baseline=None, horizon: int = 1, *,
@@ -34,6 +28,8 @@ def cluster_styles(strokes: pd.DataFrame, method: str = "dpm-irl", players=None,
     The candidate sets are built once for all of them (:func:`pingpong_irl.irl.candidate_sets`,
     the ``baseline`` players' strokes in the shared regression); ``params`` go to the method.
     """
+    clusterer = make_clusterer(method, random_state=random_state, **params)
+    check_parameters(clusterer)  # before the candidate sets, the long part
     hitters = list(pd.unique(strokes["hitter"].astype(str)))
     baseline_ids = [] if baseline is None else _ids(baseline)
     chosen = [p for p in hitters if p not in baseline_ids] if players is None else _ids(players)
@@ -47,7 +43,6 @@ def cluster_styles(strokes: pd.DataFrame, method: str = "dpm-irl", players=None,
         raise FitError(f"players, baseline: player '{both[0]}' is in both; expected disjoint lists.")
     if len(chosen) < 2:
         raise FitError(f"players: {len(chosen)} player(s) to cluster; expected at least two who hit in the table.")
-    clusterer = make_clusterer(method, random_state=random_state, **params)
     sets = candidate_sets(strokes, chosen, horizon, baseline=baseline_ids, features=features,
                           n_alternatives=n_alternatives, random_state=random_state)
     result = clusterer.fit(sets, chosen).result_

@@ -12,7 +12,7 @@ from collections.abc import Callable
 import pandas as pd
 from sklearn.base import clone
 
-from ..errors import FitError
+from ..parameters import make_from
 from .base import IRLEstimator
 from .data import player_list, resolve_players
 from .max_margin import MaxMarginGameIRL, MaxMarginStateIRL
@@ -25,14 +25,7 @@ METHODS: dict[str, type[IRLEstimator]] = {"mmg": MaxMarginGameIRL, "mms": MaxMar
 
 def make_estimator(method: str, **params) -> IRLEstimator:
     """Give an unfitted estimator for ``method`` ('mmg', 'mms' or 're') with ``params``."""
-    if method not in METHODS:
-        raise FitError(f"method: expected one of {', '.join(METHODS)}, got {method!r}.")
-    cls = METHODS[method]
-    unknown = sorted(set(params) - set(cls._get_param_names()))
-    if unknown:
-        raise FitError(f"{unknown[0]}: not a parameter of {cls.__name__}; expected one of "
-                       f"{', '.join(cls._get_param_names())}.")
-    return cls(**params)
+    return make_from(METHODS, method, params)
 
 
 def infer(strokes: pd.DataFrame, method: str, experts, baseline=None, *, per_player: bool = False,
