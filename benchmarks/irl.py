@@ -1,7 +1,7 @@
 """Benchmark: IRL fit times against the number of windows, with straightforward references in the same run.
 
 Prints JSON. For each method and size the estimators are fitted on synthetic windows
-through their array-level entry (``fit_windows``), d = 20 features:
+through their array-level entry (``fit_windows``, MMG's ``fit_game_values``), d = 20 features:
 
 * RE, ``alternatives="players"``: n expert windows against 10 n baseline windows under
   one partition function; reference: the same L-BFGS-B run with the dual's value and
@@ -169,7 +169,7 @@ def bench_mmg(n_expert: int, n_baseline: int, rng) -> dict:
     players = rng.integers(0, 10, n_baseline)
     est = MaxMarginGameIRL()
     start = time.perf_counter()
-    est.fit_windows(expert, baseline, baseline_players=players)
+    est.fit_game_values(expert, baseline, baseline_players=players)
     return {"method": "mmg", "expert_windows": n_expert, "baseline_windows": n_baseline,
             "fit_s": round(time.perf_counter() - start, 4), "solver": est.diagnostics_["solver"]}
 

@@ -82,7 +82,7 @@ def test_mms_soft_margin_with_one_short_difference_points_along_it():
 def test_mmg_with_two_orthogonal_margins_splits_the_angle():
     # μ_E = (1, 1); players a (0, 1) and b (1, 0): differences (1, 0), (0, 1) → w = (1, 1)/√2, t = 1/√2;
     # reported t·w = (0.5, 0.5).
-    mmg = PLAYERS_MMG(standardise=False).fit_windows([[1.0, 1.0]], [[0.0, 1.0], [1.0, 0.0]],
+    mmg = PLAYERS_MMG(standardise=False).fit_game_values([[1.0, 1.0]], [[0.0, 1.0], [1.0, 0.0]],
                                                           baseline_players=["a", "b"])
     np.testing.assert_allclose(mmg.weights_.to_numpy(), [0.5, 0.5], atol=1e-6)
     assert mmg.diagnostics_["margin"] == pytest.approx(1 / math.sqrt(2), abs=1e-6)
@@ -92,7 +92,7 @@ def test_mmg_with_two_orthogonal_margins_splits_the_angle():
 def test_mmg_with_one_baseline_player_uses_bootstrap_groups_of_its_rallies():
     # Identical rallies: every bootstrap group has μ = (0, 1), the difference is (1, −1), w = (1, −1)/√2,
     # t = √2, so t·w = (1, −1).
-    mmg = PLAYERS_MMG(standardise=False, n_groups=7, random_state=0).fit_windows(
+    mmg = PLAYERS_MMG(standardise=False, n_groups=7, random_state=0).fit_game_values(
         [[1.0, 0.0], [1.0, 0.0]], [[0.0, 1.0]] * 3)
     np.testing.assert_allclose(mmg.weights_.to_numpy(), [1.0, -1.0], atol=1e-6)
     assert mmg.diagnostics_["n_groups"] == 7
@@ -102,7 +102,7 @@ def test_mmg_with_one_baseline_player_uses_bootstrap_groups_of_its_rallies():
 def test_mmg_without_a_separating_reward_warns_and_gives_zero_weights():
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        mmg = PLAYERS_MMG(standardise=False).fit_windows([[0.0, 0.0]], [[1.0, 0.0], [-1.0, 0.0]],
+        mmg = PLAYERS_MMG(standardise=False).fit_game_values([[0.0, 0.0]], [[1.0, 0.0], [-1.0, 0.0]],
                                                               baseline_players=["a", "b"])
     assert any("margin" in str(w.message) for w in caught)
     assert np.abs(mmg.weights_.to_numpy()).max() == 0.0

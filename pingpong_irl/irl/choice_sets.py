@@ -30,7 +30,7 @@ from ..features import FEATURES, shot_features
 from ..table import HALF_LENGTH, HALF_WIDTH
 from .continuation import Continuation
 from .outcomes import OutcomeModel
-from .shots import ShotProposal, Shots, StrokeShots
+from .shots import AimedShots, ShotProposal, StrokeShots
 
 SPEED_ERROR = 0.05
 """Relative std of a shot's executed speed, the width of the latent speeds around the recorded one."""
@@ -133,7 +133,7 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
                                                           elevation_bounds[:, 0], elevation_bounds[:, 1])
         aims = proposal.launch(shots, rows, aim_x, aim_y, aim_speed, elevation)
     else:
-        aims = Shots(aim_x, aim_y, np.full((n, m), np.nan), np.full((n, m, 3), np.nan), np.ones((n, m), bool))
+        aims = AimedShots(aim_x, aim_y, np.full((n, m), np.nan), np.full((n, m, 3), np.nan), np.ones((n, m), bool))
     aim_features = expected_windows(shots, rows, aims, names, outcomes, continuation)
     aim_valid = aims.valid & np.isfinite(aim_features).all(axis=-1) & known[:, None]
 
@@ -163,7 +163,7 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     return ChoiceSets(chosen[keep], chosen_w[keep], options[keep], options_weight[keep], rows[keep], info)
 
 
-def expected_windows(shots: StrokeShots, rows: np.ndarray, candidates: Shots, names, outcomes: OutcomeModel,
+def expected_windows(shots: StrokeShots, rows: np.ndarray, candidates: AimedShots, names, outcomes: OutcomeModel,
                      continuation: Continuation | None) -> np.ndarray:
     """Give (n, k, d) expected window features of candidate shots (raw units, see :mod:`.continuation`)."""
     n, k = candidates.aim_x.shape
@@ -197,7 +197,7 @@ def _single(shots, rows, names, proposal, outcomes, continuation, observed, cens
         seen = np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1]))[:, None]
         shot = proposal.launch(shots, rows, aim_x, aim_y, observed.speed, seen)
     else:
-        shot = Shots(aim_x, aim_y, observed.speed, observed.velocity, np.ones_like(aim_x, dtype=bool))
+        shot = AimedShots(aim_x, aim_y, observed.speed, observed.velocity, np.ones_like(aim_x, dtype=bool))
     own = expected_windows(shots, rows, shot, names, outcomes, continuation)
     if censored.any():  # a failed ball of unknown landing: the alternatives' expectation, weighted by failing
         lost = outcomes.predict(shots, rows[censored], _take(alternatives, censored))[1]
@@ -217,8 +217,8 @@ def _unit(names, name: str) -> np.ndarray:
     return np.array([1.0 if nm == name else 0.0 for nm in names])
 
 
-def _take(shots: Shots, keep: np.ndarray) -> Shots:
-    return Shots(shots.aim_x[keep], shots.aim_y[keep], shots.speed[keep], shots.velocity[keep], shots.valid[keep])
+def _take(shots: AimedShots, keep: np.ndarray) -> AimedShots:
+    return AimedShots(shots.aim_x[keep], shots.aim_y[keep], shots.speed[keep], shots.velocity[keep], shots.valid[keep])
 
 
 def _truncated_normal(rng: np.random.Generator, mean: np.ndarray, std: np.ndarray, low, high, m: int):

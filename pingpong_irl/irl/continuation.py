@@ -22,14 +22,14 @@ import numpy as np
 from sklearn.neighbors import KNeighborsRegressor
 
 from ..features import OUTCOME_CODES
-from .shots import Shots, StrokeShots
+from .shots import AimedShots, StrokeShots
 from .states import StateScale
 
 MAX_REFERENCE_STROKES = 4000
 """Most strokes the neighbour regression searches (a seeded subsample beyond), so its cost grows linearly."""
 
 
-def default_neighbours(m: int) -> int:
+def default_neighbors(m: int) -> int:
     """Give the default k of a k-NN regression over m strokes: √m, within [10, 100]."""
     return int(np.clip(round(np.sqrt(m)), 10, 100))
 
@@ -61,13 +61,13 @@ class Continuation:
         for i in range(later.shape[1]):  # a loop over the horizon, not over strokes
             total[present[:, i]] += np.nan_to_num(values[later[present[:, i], i]])
         targets = np.hstack([(1.0 / (1.0 + count))[:, None], total / (1.0 + count)[:, None]])
-        k = default_neighbours(len(rows)) if self.k_neighbors is None else int(self.k_neighbors)
+        k = default_neighbors(len(rows)) if self.k_neighbors is None else int(self.k_neighbors)
         self.k_ = min(k, len(rows))
         self.model_ = KNeighborsRegressor(n_neighbors=self.k_).fit(self._inputs(shots, rows, actions[:, None]),
                                                                    targets)
         return self
 
-    def predict(self, shots: StrokeShots, rows: np.ndarray, candidates: Shots) -> tuple[np.ndarray, np.ndarray]:
+    def predict(self, shots: StrokeShots, rows: np.ndarray, candidates: AimedShots) -> tuple[np.ndarray, np.ndarray]:
         """Give A (n, k) and B (n, k, d) of candidate shots at the strokes on ``rows``."""
         n, k = candidates.aim_x.shape
         if self.model_ is None:  # no returned stroke: nothing comes after any shot

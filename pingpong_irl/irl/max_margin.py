@@ -103,7 +103,7 @@ class MaxMarginGameIRL(IRLEstimator):
         check_parameters(self)
         return super().fit(strokes, experts, baseline)
 
-    def fit_windows(self, expert_returns, baseline_returns, baseline_players=None, feature_names=None):
+    def fit_game_values(self, expert_returns, baseline_returns, baseline_players=None, feature_names=None):
         """Fit on precomputed game values F(τ) (rows: rallies, raw units), the players setting; give ``self``.
 
         ``baseline_players`` labels each baseline rally with its player (default: one player).
@@ -249,7 +249,7 @@ class MaxMarginStateIRL(IRLEstimator):
         baseline, _ = as_window_matrix(baseline_windows, names, "baseline_windows")
         e_states = np.asarray(expert_states, dtype=float).reshape(len(expert), -1)
         b_states = np.asarray(baseline_states, dtype=float).reshape(len(baseline), -1)
-        self._check_neighbours(len(baseline))
+        self._check_neighbors(len(baseline))
 
         def build(rng):
             scale, keep = self._scale_and_select([expert, baseline], names)
@@ -267,7 +267,7 @@ class MaxMarginStateIRL(IRLEstimator):
             return f"{self.variant}, players, k={self.k_neighbors}"
         return f"{self.variant}, sampled alternatives"
 
-    def _check_neighbours(self, n_baseline: int) -> None:
+    def _check_neighbors(self, n_baseline: int) -> None:
         if self.k_neighbors > n_baseline:
             raise FitError(f"k_neighbors: {self.k_neighbors} neighbours asked for but only {n_baseline} baseline "
                            f"windows; expected k_neighbors ≤ the number of baseline windows.")
@@ -281,7 +281,7 @@ class MaxMarginStateIRL(IRLEstimator):
         if len(data.baseline_rows) == 0:
             raise FitError("baseline: no usable baseline strokes; --alternatives players needs strokes of players "
                            "other than the experts.")
-        self._check_neighbours(len(data.baseline_rows))
+        self._check_neighbors(len(data.baseline_rows))
         rows = np.concatenate([data.expert_rows, data.baseline_rows])
         scale, keep = self._scale_and_select(data.windows[rows], data.names)
         states = stroke_states(data.strokes)

@@ -35,7 +35,7 @@ from threadpoolctl import threadpool_limits
 
 from ..features import OUTCOME_CODES, shot_features
 from ..table import HALF_LENGTH, HALF_WIDTH
-from .shots import Shots, StrokeShots
+from .shots import AimedShots, StrokeShots
 
 PLACEMENT_INPUTS = ("edge_side", "edge_end", "opp_distance", "opp_motion", "elbow_distance")
 LAUNCH_INPUTS = ("ball_speed", "angle_lateral", "angle_elevation")
@@ -99,7 +99,7 @@ class OutcomeModel:
         p_out = self._by_fold(self.out_, shots, rows, self._rate_inputs(shots, rows, speed), speed.shape)
         return np.interp(_landed_share(p_out), self.failure_by_sigma_, _SIGMA_GRID)
 
-    def predict(self, shots: StrokeShots, rows: np.ndarray, candidates: Shots) -> tuple[np.ndarray, np.ndarray]:
+    def predict(self, shots: StrokeShots, rows: np.ndarray, candidates: AimedShots) -> tuple[np.ndarray, np.ndarray]:
         """Give (won, lost), each (n, k), of the candidate shots at the strokes on ``rows``."""
         shape = candidates.aim_x.shape
         speed = np.broadcast_to(candidates.speed, shape)
@@ -127,7 +127,7 @@ class OutcomeModel:
 
     # --- inputs --------------------------------------------------------------------------
 
-    def _won_inputs(self, shots: StrokeShots, rows: np.ndarray, candidates: Shots) -> np.ndarray:
+    def _won_inputs(self, shots: StrokeShots, rows: np.ndarray, candidates: AimedShots) -> np.ndarray:
         """Give (n·k, ·) inputs of the winner classifier: the shots' placement and launch features and the state."""
         n, k = candidates.aim_x.shape
         sign = shots.sign[rows][:, None]

@@ -36,7 +36,7 @@ _RECEIVER_COLUMNS = ("hit_x", "hit_y", "hit_z", "receiver_x", "receiver_y", "rec
 
 
 @dataclass(frozen=True)
-class Shots:
+class AimedShots:
     """Shots at n strokes, k each, in the hitter's frame: aims (n, k), speed, launch velocity (n, k, 3), usable."""
 
     aim_x: np.ndarray
@@ -142,11 +142,11 @@ class StrokeShots:
         return {c: self.strokes[c].to_numpy(dtype=float, na_value=np.nan)[rows][:, None]
                 if c in self.strokes.columns else np.full((len(rows), 1), np.nan) for c in _RECEIVER_COLUMNS}
 
-    def observed(self, rows: np.ndarray) -> Shots:
+    def observed(self, rows: np.ndarray) -> AimedShots:
         """Give the recorded strokes on ``rows`` as one shot each (aim = where the ball came down)."""
         v = self.velocity[rows][:, None, :]
         valid = np.isfinite(self.landing[rows]).all(axis=1)[:, None]
-        return Shots(self.landing[rows, :1], self.landing[rows, 1:], self.speed[rows][:, None], v, valid)
+        return AimedShots(self.landing[rows, :1], self.landing[rows, 1:], self.speed[rows][:, None], v, valid)
 
 
 @dataclass
@@ -200,12 +200,12 @@ class ShotProposal:
             return np.clip(self.top_speed_.predict(shots.states[rows]), low + 1.0, high)
 
     def sample(self, shots: StrokeShots, rows: np.ndarray, k: int, rng: np.random.Generator,
-               top: np.ndarray | None = None, elevation_range: np.ndarray | None = None) -> Shots:
+               top: np.ndarray | None = None, elevation_range: np.ndarray | None = None) -> AimedShots:
         """Draw ``k`` alternative shots at each stroke on ``rows`` (speeds up to ``top``, default the proposal's)."""
         n = len(rows)
         aim_x, aim_y = rng.uniform(0.0, HALF_LENGTH, (n, k)), rng.uniform(-HALF_WIDTH, HALF_WIDTH, (n, k))
         if not self.has_launch_:
-            return Shots(aim_x, aim_y, np.full((n, k), np.nan), np.full((n, k, 3), np.nan), np.ones((n, k), bool))
+            return AimedShots(aim_x, aim_y, np.full((n, k), np.nan), np.full((n, k, 3), np.nan), np.ones((n, k), bool))
         low = self.speed_range_[0]
         top = self.top_speed(shots, rows) if top is None else top
         speed = low + rng.random((n, k)) * (top - low)[:, None]
@@ -217,7 +217,7 @@ class ShotProposal:
         return self.launch(shots, rows, aim_x, aim_y, speed, elevation)
 
     def launch(self, shots: StrokeShots, rows: np.ndarray, aim_x: np.ndarray, aim_y: np.ndarray,
-               speed: np.ndarray, elevation: np.ndarray | None) -> Shots:
+               speed: np.ndarray, elevation: np.ndarray | None) -> AimedShots:
         """Give the shots to the aims at these speeds: ballistic launches, or toward the aim at ``elevation``."""
         hit = shots.hit[rows]
         if self.elevation == "uniform":
@@ -226,13 +226,13 @@ class ShotProposal:
             norm = np.where(norm > 0, norm, 1.0)
             flat = speed * np.cos(elevation)
             v = np.stack([flat * run_x / norm, flat * run_y / norm, speed * np.sin(elevation)], axis=-1)
-            return Shots(aim_x, aim_y, speed, v, np.isfinite(v).all(axis=-1))
+            return AimedShots(aim_x, aim_y, speed, v, np.isfinite(v).all(axis=-1))
         from ..ballistics import launch_between
 
         topspin = np.clip(shots.spin_per_speed(rows)[:, None] * speed, *TOPSPIN_LIMITS)
         flight = launch_between(hit[:, :1], hit[:, 1:2], hit[:, 2:3], aim_x, aim_y, speed, topspin)
         valid = flight.feasible & np.isfinite(flight.velocity).all(axis=-1)
-        return Shots(aim_x, aim_y, speed, np.where(valid[..., None], flight.velocity, 0.0), valid,
+        return AimedShots(aim_x, aim_y, speed, np.where(valid[..., None], flight.velocity, 0.0), valid,
                      np.where(valid, flight.net_clearance, -np.inf))
 
     def describe(self) -> dict:
