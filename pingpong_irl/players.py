@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from .strokes import rally_codes
+
 PLAYER_COLUMNS = ("player", "strokes", "rallies", "matches", "handedness", "right", "left", "rallies_won",
                   "match_ids")
 """Columns of :func:`player_table`."""
@@ -24,7 +26,7 @@ def player_table(strokes: pd.DataFrame) -> pd.DataFrame:
     recorded handedness of the player says so; ``rallies_won`` counts rallies whose
     recorded winner is the player (rallies without a recorded winner count for no one).
     """
-    rally = strokes["match_id"].astype(str) + "\x1f" + strokes["rally_id"].astype(str)
+    rally = rally_codes(strokes)
     hit = pd.DataFrame({"player": strokes["hitter"].astype(str), "rally": rally,
                         "match": strokes["match_id"].astype(str), "hand": _hands(strokes, "hitter_handedness"),
                         "hits": 1})
@@ -58,7 +60,7 @@ def players_summary(strokes: pd.DataFrame) -> dict:
     players = {row["player"]: {k: (int(v) if isinstance(v, (np.integer, int)) else v)
                                for k, v in row.items() if k != "player"}
                for row in table.to_dict(orient="records")}
-    rallies = int((strokes["match_id"].astype(str) + "\x1f" + strokes["rally_id"].astype(str)).nunique())
+    rallies = int(np.unique(rally_codes(strokes)).size)
     return {"players": players, "strokes": int(len(strokes)), "rallies": rallies,
             "matches": int(strokes["match_id"].astype(str).nunique()),
             "handedness_unknown": int((table["handedness"] == "unknown").sum()),
