@@ -7,6 +7,8 @@ Every import of every module counts, at the top and inside functions (and under
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "pingpong_irl"
@@ -58,6 +60,15 @@ def test_no_module_is_longer_than_the_limit():
                 if (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_LINES}
     assert set(too_long) - KNOWN_LONG == set(), too_long
     assert KNOWN_LONG <= set(too_long), "a known exception is short enough now: remove it from KNOWN_LONG"
+
+
+def test_importing_the_package_loads_only_the_stroke_table_stack():
+    # A fresh interpreter: the estimators, the simulator and the report load on first use (see the package's
+    # front), so that `import pingpong_irl` costs about what pandas costs (docs/design.md §1).
+    heavy = ("scipy", "sklearn", "cvxpy", "pymunk", "matplotlib", "joblib", "jinja2", "tqdm", "threadpoolctl")
+    code = f"import sys, pingpong_irl; print(','.join(m for m in {heavy!r} if m in sys.modules))"
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert loaded == ""
 
 
 # --- the checks themselves can fail ---------------------------------------------------------
