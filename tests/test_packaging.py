@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import json
 import os
 import re
 import shutil
@@ -36,7 +37,7 @@ def test_every_imported_third_party_module_is_declared_and_every_dependency_is_i
 
 
 @pytest.mark.slow
-def test_an_installed_wheel_simulates_a_built_in_scenario_from_an_empty_folder(tmp_path):
+def test_an_installed_wheel_runs_the_demo_and_simulates_from_an_empty_folder_with_the_source_removed(tmp_path):
     source = tmp_path / "source"  # a copy, so the build leaves nothing in the checkout
     shutil.copytree(REPO, source, ignore=shutil.ignore_patterns(".git", ".venv", "build", "dist", "*.egg-info",
                                                                 "__pycache__", ".pytest_cache", ".hypothesis",
@@ -52,6 +53,7 @@ def test_an_installed_wheel_simulates_a_built_in_scenario_from_an_empty_folder(t
     wheel = next(wheels.glob("pingpong_irl-*.whl"))
     subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps", "-q", str(wheel)],
                    check=True, capture_output=True)
+    shutil.rmtree(source)  # the wheel alone: nothing of the source tree it was built from is left to read
     # The dependencies come from this environment (installing them again would take minutes): a path entry,
     # after the fresh environment's own site-packages, so that pingpong_irl is the installed wheel's.
     site = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
@@ -72,6 +74,16 @@ def test_an_installed_wheel_simulates_a_built_in_scenario_from_an_empty_folder(t
     assert set(strokes["hitter"]) == {"expert", "novice", "opponent"}
     assert strokes.groupby(["match_id", "rally_id"]).ngroups == 50  # two matches of 25 rallies (sample.toml)
     assert read_metadata(empty / "s.parquet")["truth"]["scenario"]["name"] == "sample"
+
+    # The main job, end to end (simulate, infer with every method and horizon, compare horizons, summarise), on
+    # the smallest built-in scenario so that the test stays short; the default scenario runs the same code.
+    demo = subprocess.run([str(venv / "bin" / "pingpong-irl"), "demo", "--scenario", "sample", "--out", "demo",
+                           "--quiet"], cwd=empty, env=env, capture_output=True, text=True)
+    assert demo.returncode == 0, demo.stderr
+    written = {p.name for p in (empty / "demo").iterdir()}
+    assert {"strokes.parquet", "summary.json", "summary.txt"} <= written, written
+    summary = json.loads((empty / "demo" / "summary.json").read_text(encoding="utf-8"))
+    assert {"simulation", "methods", "horizons"} <= set(summary), sorted(summary)
 
 
 def _third_party_imports(path: Path) -> set[str]:
