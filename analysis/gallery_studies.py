@@ -1,7 +1,7 @@
 """Straightforward versions of the horizon, skill and style studies, for the figure gallery.
 
 They produce the result shapes the ``horizons``, ``classify`` and ``cluster`` commands
-write, from simulated strokes, with the simplest procedure DESIGN §6 describes for each.
+write, from simulated strokes, with the simplest procedure docs/design.md §6 describes for each.
 They exist so that the gallery draws computed numbers; the studies of
 ``pingpong_irl.studies`` are the reference implementations.
 """
@@ -20,7 +20,7 @@ from pingpong_irl.irl.bootstrap import group_mean_interval
 
 HORIZONS = (1, 2, 3)
 PROXIES = ("opp_distance", "edge_side")
-"""Features that stand in for future value (DESIGN §5): left out of the second horizon feature set."""
+"""Features that stand in for future value (docs/design.md §5): left out of the second horizon feature set."""
 RESAMPLES = 500
 
 

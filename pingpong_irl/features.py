@@ -1,4 +1,4 @@
-"""The documented reward features (DESIGN §4), vectorised over a stroke table.
+"""The documented reward features (docs/design.md §4), vectorised over a stroke table.
 
 Every feature is a function of one stroke's state and action, computed in the hitter's
 frame (see :mod:`pingpong_irl.table`). :func:`compute_features` gives a

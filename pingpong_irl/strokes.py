@@ -1,4 +1,4 @@
-"""The stroke table: the one data structure every part shares (DESIGN §3).
+"""The stroke table: the one data structure every part shares (docs/design.md §3).
 
 A stroke table is a pandas DataFrame with one row per stroke. :func:`validate_strokes`
 checks a frame against the schema and gives a normalised copy (canonical dtypes and

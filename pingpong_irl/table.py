@@ -1,6 +1,6 @@
 """ITTF table geometry, the project frame, and mirroring strokes into the hitter's frame.
 
-The project frame (DESIGN §2): origin at the centre of the playing surface, x along the
+The project frame (docs/design.md §2): origin at the centre of the playing surface, x along the
 table's length, y across it, z up, SI units. The hitter's frame is the project frame
 turned by 180° about z where needed, so that the hitter stands at x < 0 and plays toward
 +x; the receiver then faces −x and its right-hand side is +y.

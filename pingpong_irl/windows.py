@@ -1,4 +1,4 @@
-"""Horizon windows (DESIGN §4): a stroke and the same player's next shots in the rally.
+"""Horizon windows (docs/design.md §4): a stroke and the same player's next shots in the rally.
 
 For a stroke at index t by player p, the H-window is p's strokes t, t+2, …, t+2(H−1)
 in the same rally; its value under weights w is the average J_H = (1/H') Σ w·f over the

@@ -1,4 +1,4 @@
-"""The pymunk ball-flight engine against independent calculations (DESIGN §7).
+"""The pymunk ball-flight engine against independent calculations (docs/design.md §7).
 
 Expected values come from ``scipy.integrate.solve_ivp`` on the flight equations written
 out below and from the rigid-ball Coulomb bounce written out below in vector form; none

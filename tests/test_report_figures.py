@@ -83,7 +83,7 @@ def _strongest_patch(ax):
 
 @pytest.mark.parametrize("hand, side_sign", [("right", 1.0), ("left", -1.0)])
 def test_the_forehand_cell_lies_on_the_receivers_forehand_side(hand, side_sign):
-    # A right-handed receiver's forehand is +y in the hitter's frame (DESIGN §2), a left-hander's −y.
+    # A right-handed receiver's forehand is +y in the hitter's frame (docs/design.md §2), a left-hander's −y.
     fig = cell_map_figure({"p": _cell_fit("cell_long_fh")}, handedness={"p": hand})
     x, y = _strongest_patch(fig.axes[0])
     assert np.sign(x) == side_sign and abs(x) > 0.7625 / 3

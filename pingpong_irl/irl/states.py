@@ -1,4 +1,4 @@
-"""State vectors of strokes (DESIGN §4): the situation when the hitter strikes, in the hitter's frame.
+"""State vectors of strokes (docs/design.md §4): the situation when the hitter strikes, in the hitter's frame.
 
 A stroke's state holds the hit position, the incoming ball (the previous stroke of the
 rally, played by the opponent: its speed, its angles and where it bounced, turned into

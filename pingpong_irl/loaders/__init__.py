@@ -1,4 +1,4 @@
-"""Readers for real recorded data (DESIGN §8): one module per source format.
+"""Readers for real recorded data (docs/design.md §8): one module per source format.
 
 Each ``load_*`` function turns a source's files into a validated stroke table and a
 :class:`LoadReport` (records read, strokes written, records dropped by reason, values

@@ -1,4 +1,4 @@
-"""Figures and the self-contained HTML report of what players prefer (DESIGN §6, the feature preference report).
+"""Figures and the self-contained HTML report of what players prefer (docs/design.md §6, the feature preference report).
 
 Figure functions take the plain result dictionaries the fits and studies write (their
 JSON), give matplotlib figures, and share one colour-blind-safe style; :func:`build_report`

@@ -1,6 +1,6 @@
 """Ball flight in the side view: a pymunk engine for one ball over the table, with the net.
 
-Frame and units are the project's (DESIGN §2): x along the table, y across, z up from the
+Frame and units are the project's (docs/design.md §2): x along the table, y across, z up from the
 playing surface, SI. The vertical plane x–z is a pymunk space (pymunk x = x, pymunk y = z,
 gravity (0, −g)); the ball's body carries x, z, vx, vz and the spin wy (pymunk's
 counter-clockwise angular velocity is rotation about −y, so ``angular_velocity = −wy``),

@@ -5,7 +5,7 @@ vectorised over candidate shots. A candidate is a bounce target on the receiver'
 and a speed (topspin follows from the player's style); the flight model
 (:func:`pingpong_irl.ballistics.launch`) gives its launch, flight time and landing.
 
-The player's objective is the window value of DESIGN §4, J_H = the average of w·f over
+The player's objective is the window value of docs/design.md §4, J_H = the average of w·f over
 its own next H shots that exist: it values a shot by its expected features now (own
 error → ``lost``, ball out of the receiver's reach → ``won``) and, for H > 1, by its best
 next shots from the situation the receiver's predicted return leaves it in. A shot that

@@ -1,6 +1,6 @@
 """Simulator scenarios: TOML files that say who plays whom, how often, and with what truth.
 
-The shape (DESIGN §7)::
+The shape (docs/design.md §7)::
 
     [simulation]
     seed = 7
@@ -37,7 +37,7 @@ class SimulationSettings:
 
     seed: int = 0
     dt: float = 0.0005
-    """Physics step near the table and net [s] (DESIGN §7: at most 1/2000 s)."""
+    """Physics step near the table and net [s] (docs/design.md §7: at most 1/2000 s)."""
     n_candidates: int = 32
     """Candidate shots a player scores for the shot it plays."""
     n_lookahead: tuple[int, ...] = (6, 4, 3, 3)

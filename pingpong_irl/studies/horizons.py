@@ -12,7 +12,7 @@ Beside it, the source study's measures: the reward difference between the expert
 each other player's strokes under the experts' reward, and the held-out AUC of experts
 against the others (leave one player out), each per H and with the chosen method.
 
-The comparison runs twice (DESIGN §5): with every feature and with a horizon-test set
+The comparison runs twice (docs/design.md §5): with every feature and with a horizon-test set
 that leaves out proxies of future value (:data:`FUTURE_PROXIES`: features that describe a
 set-up, so that a myopic reward which likes them explains set-up shots as well as
 planning does). The study's ``best_horizon`` is the horizon-test set's.
@@ -37,7 +37,7 @@ from ..strokes import rally_codes, validate_strokes
 
 FUTURE_PROXIES = ("opp_distance", "opp_motion", "edge_side", "elbow_distance")
 """Features left out of the horizon-test set: they describe what a shot does to the receiver, which is what a
-set-up buys, so a myopic reward that weighs them can mimic planning (DESIGN §5's toy measurement)."""
+set-up buys, so a myopic reward that weighs them can mimic planning (docs/design.md §5)."""
 RESAMPLES = 1000
 """Rally-bootstrap resamples of the held-out log-likelihood and its differences."""
 FOLDS = 3

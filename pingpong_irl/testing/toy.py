@@ -4,7 +4,7 @@ Two players alternate in rallies of fixed length. At every stroke the hitter's s
 (hit position, receiver position and velocity, receiver's handedness) is drawn at
 random, ``n_candidates`` candidate shots are drawn from a uniform proposal (bounce
 uniform on the receiver's half, speed and elevation uniform over ranges, lateral
-direction from the hit to the bounce: the proposal of DESIGN §5, written here
+direction from the hit to the bounce: the proposal of docs/design.md §5, written here
 independently of the estimators), their features come from
 :func:`pingpong_irl.features.shot_features`, and the shot played is drawn by
 softmax(β w·f): the ``expert`` with ``beta``, the ``novice`` with ``baseline_beta``
