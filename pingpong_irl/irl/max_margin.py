@@ -17,10 +17,9 @@ weights) against each alternative shot at the same state.
 ``alternatives="players"`` is the source study's setting: MMS compares each expert window
 with the k most similar baseline states, MMG the experts' mean game value with each
 baseline player's (or ``n_groups`` bootstrap groups of one player's rallies), max t with
-w·(μ_E − μ_j) ≥ t and ‖w‖₂ ≤ 1, reported as t·w. On simulated players against a skilled
-opponent the players setting recovers the reward at cosine ≈ 0.4, the sampled one at ≈ 0.9
-(``docs/rewards.md``): another player's realised features differ from the expert's by what
-happened to them as much as by what they chose.
+w·(μ_E − μ_j) ≥ t and ‖w‖₂ ≤ 1, reported as t·w. The players setting recovers simulated
+rewards far worse than the sampled one (``docs/rewards.md``; docs/design.md §5): another player's
+realised features differ from the expert's by what happened to them as much as by what they chose.
 """
 
 from __future__ import annotations

@@ -9,9 +9,8 @@ with L the objective of the baseline (:mod:`.problems`) over standardised window
 and εᵢ a tolerance per feature. ``epsilon="auto"`` (the default) takes Hoeffding's bound
 rangeᵢ √(ln(2/δ) / 2n) (n expert strokes, confidence 1 − δ) for the style features and none
 for ``won`` and ``lost``: winning and not failing are the game's own objective, every player
-pursues them, and a tolerance on them made the style features absorb that pursuit (on
-simulated players against a skilled opponent the median cosine rose from 0.84 to 0.94,
-``docs/rewards.md``). ``"hoeffding"`` applies the bound to every feature; numbers are
+pursues them, and a tolerance on them made the style features absorb that pursuit (measured in
+``docs/rewards.md``; docs/design.md §5). ``"hoeffding"`` applies the bound to every feature; numbers are
 tolerances in standard deviations.
 
 * ``alternatives="sampled"`` (default) or a :class:`~.sampler.ShotSampler`: Q is a uniform
