@@ -11,7 +11,7 @@ import pingpong_irl as pp
 from pingpong_irl import LoaderError, read_metadata, read_strokes
 from pingpong_irl.cli import build_parser, main
 from pingpong_irl.loaders import FORMATS, fetch, load
-from pingpong_irl.loaders._registry import SOURCES
+from pingpong_irl.loaders.sources import SOURCES
 
 
 @pytest.fixture

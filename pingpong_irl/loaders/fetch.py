@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import LoaderError
-from ._registry import RAW_URL, SOURCES
+from .sources import RAW_URL, SOURCES
 
 DATA_HOME_ENV = "PINGPONG_IRL_DATA_HOME"
 DEFAULT_DATA_HOME = Path("~") / "pingpong_irl_data"
