@@ -1,131 +1,197 @@
-"""Benchmark: how well each IRL method recovers a known reward as the number of expert strokes grows.
+"""Benchmark: how well RE, MMS and MMG recover the known reward of simulated players, over a grid of cells.
 
-Prints JSON: the cosine similarity (standardised weights, cells centred:
-:func:`pingpong_irl.reward_cosine`) between the true and the learned reward of a
-Boltzmann-toy expert (β = 8, 32 candidates per stroke, horizon 1, the 17 features of
-:data:`pingpong_irl.testing.toy.TOY_FEATURES`), per method and data size, over several
-seeds; the RE fit on the expert's own candidates (the ceiling of the sampled variant);
-the players variant against a random player whose states are shifted; and the two
-elevation proposals of RE on toys with uniform and with physically consistent
-(ballistic) candidate shots. Then the same on the rally simulator: the attacker of
-``simulator/attacker.toml`` (greedy, β = 8, against a random feeder) from the first n
-rallies, every method and both elevation proposals; and the two far-sighted experts of
-``simulator/paper.toml`` (H = 3) fitted with H = 1 and H = 3.
+The cells: every player of ``paper.toml`` and ``styles.toml`` (their own rationality,
+noise, footwork and horizon), each against the scenario's skilled opponent and against a
+random feeder (rationality 0); left-handers (the left-handed players of the files and,
+with ``--full``, left-handed copies of the style players); 300–3,000 expert strokes (the
+first rallies of one simulation); several seeds; fitted at H = 1 and at the player's
+true horizon. Per fit and method (RE, MMS, MMG; ``sampled`` alternatives and the source
+study's ``players`` setting against the scenario's random player), it gives the cosine of
+learned to true reward (:func:`pingpong_irl.reward_cosine`), whether the learned ``won``
+and ``lost`` have the true signs, and the share of the true top-3 features (|w|·std, cells
+centred, outcomes aside) among the learned top 3; then medians per cell.
 
-    python benchmarks/irl_recovery.py [--sizes 250 500 1000 2000 4000] [--seeds 3] [--no-simulator]
+Simulations are cached on disk (``--cache``, outside the repository); the sampled
+methods of one fit share the seed, so they draw the same choice sets. The default grid
+is reduced so that it runs in about an hour on a shared two-core machine; ``--full`` is
+the grid of the requirement (five seeds, 300/1,000/3,000 strokes, every player).
+
+    python benchmarks/irl_recovery.py [--full] [--seeds 3] [--sizes 300 800] [--n-jobs 1] [--json out.json]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import hashlib
 import json
 import time
 import warnings
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
+from joblib import Parallel, delayed
 
-from pingpong_irl import FitWarning, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, reward_cosine
-from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
+from pingpong_irl import MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, reward_cosine
+from pingpong_irl.errors import FitError
+from pingpong_irl.irl.weights import centre_cells
+from pingpong_irl.sim import load_scenario, simulate
+from pingpong_irl.sim.scenario import Match
 
+SCENARIOS = Path(__file__).resolve().parents[1] / "pingpong_irl" / "scenarios"
+CACHE = Path.home() / ".cache" / "pingpong-irl-bench"
+OUTCOMES = ("won", "lost")
 METHODS = {
-    "re_sampled": lambda: RelativeEntropyIRL(horizon=1, features=TOY_FEATURES, random_state=0),
-    "re_players": lambda: RelativeEntropyIRL(horizon=1, features=TOY_FEATURES, alternatives="players"),
-    "mms_source": lambda: MaxMarginStateIRL(horizon=1, features=TOY_FEATURES),
-    "mms_soft": lambda: MaxMarginStateIRL(horizon=1, features=TOY_FEATURES, variant="soft"),
-    "mmg": lambda: MaxMarginGameIRL(horizon=1, features=TOY_FEATURES),
+    "re": lambda h: RelativeEntropyIRL(horizon=h, random_state=0),
+    "re_players": lambda h: RelativeEntropyIRL(horizon=h, alternatives="players", random_state=0),
+    "mms": lambda h: MaxMarginStateIRL(horizon=h, random_state=0),
+    "mms_players": lambda h: MaxMarginStateIRL(horizon=h, alternatives="players", random_state=0),
+    "mmg": lambda h: MaxMarginGameIRL(horizon=h, random_state=0),
+    "mmg_players": lambda h: MaxMarginGameIRL(horizon=h, alternatives="players", random_state=0),
 }
+REDUCED_PLAYERS = {"paper": ("expert_1", "expert_2", "naive_1"), "styles": ("attacker_1", "placer_1", "jammer_1")}
 
 
-def cosine(toy, est) -> float:
-    return reward_cosine(toy.weights, est.raw_weights_, est.feature_scale_["std"])
+def grid_players(full: bool) -> list[tuple[str, str, bool]]:
+    """Give (scenario file, player id, mirrored to left-handed) of the grid's players."""
+    out = []
+    for name in ("paper", "styles"):
+        scenario = load_scenario(SCENARIOS / f"{name}.toml")
+        ids = [pid for pid, p in scenario.players.items() if pid not in ("opponent", "random") and p.rationality > 0]
+        out += [(name, pid, False) for pid in ids if full or pid in REDUCED_PLAYERS[name]]
+        if full and name == "styles":
+            out += [(name, pid, True) for pid in ids]
+    return out
 
 
-def summarise(values: list[float]) -> dict:
-    return {"mean": round(float(np.mean(values)), 3), "min": round(float(np.min(values)), 3),
-            "max": round(float(np.max(values)), 3)}
+def player_scenario(name: str, player: str, left: bool, opponent: str, rallies: int, seed: int):
+    """Give the scenario of one player against ``opponent`` ('skilled' or 'feeder'), and the random player's match."""
+    base = load_scenario(SCENARIOS / f"{name}.toml")
+    players = dict(base.players)
+    profile = players[player]
+    if left:
+        profile = dataclasses.replace(profile, handedness="left", id=f"{player}_left")
+    rival = "opponent" if opponent == "skilled" else "random"
+    matches = (Match((profile.id, rival), rallies), Match(("random", "opponent"), max(rallies // 3, 60)))
+    keep = {profile.id: profile, "opponent": players["opponent"], "random": players["random"]}
+    return dataclasses.replace(base, players=keep, matches=matches, name=f"{name}_{profile.id}_{opponent}"), profile
 
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "simulator"
+def simulated(name: str, player: str, left: bool, opponent: str, strokes_needed: int, seed: int, cache: Path):
+    """Give (strokes, truth profile) with at least ``strokes_needed`` of the player's strokes, cached on disk."""
+    rallies = max(strokes_needed // 2, 60)
+    while True:
+        scenario, profile = player_scenario(name, player, left, opponent, rallies, seed)
+        key = hashlib.sha1(json.dumps([scenario.to_dict(), seed]).encode()).hexdigest()[:16]
+        path = cache / f"{scenario.name}_s{seed}_r{rallies}_{key}.parquet"
+        if path.exists():
+            strokes = pd.read_parquet(path)
+        else:
+            strokes = simulate(scenario, seed=seed).strokes
+            cache.mkdir(parents=True, exist_ok=True)
+            strokes.to_parquet(path)
+        if (strokes["hitter"] == profile.id).sum() >= strokes_needed or rallies > 20 * strokes_needed:
+            return strokes, profile
+        rallies *= 2
 
 
-def simulator_figures(rally_counts: list[int]) -> dict:
-    """Give recovery on the simulator's attacker (first n rallies) and on the paper scenario's experts."""
-    from pingpong_irl.sim import load_scenario, simulate
+def first_strokes(strokes: pd.DataFrame, player: str, n: int) -> pd.DataFrame:
+    """Give the first rallies of the player's match that hold ``n`` of its strokes, and the random player's match."""
+    own = strokes["match_id"].str.contains(f"_{player}_vs_", regex=False)
+    part = strokes[own]
+    count = (part["hitter"] == player).groupby(part["rally_id"], sort=True).sum().cumsum()
+    last = count.index[min(int(np.searchsorted(count.to_numpy(), n)), len(count) - 1)]
+    keep = ~own | (strokes["rally_id"] <= last)
+    return strokes[keep].reset_index(drop=True)
 
-    result = simulate(load_scenario(SCENARIOS / "attacker.toml"), n_jobs=2)
-    truth = result.truth["players"]["attacker"]["weights"]
-    strokes = result.strokes
-    rally_number = strokes["rally_id"].str[1:].astype(int)
-    methods = {**METHODS, "re_sampled_ballistic": lambda: RelativeEntropyIRL(horizon=1, elevation="ballistic",
-                                                                            random_state=0)}
-    methods = {name: (lambda make=make: make().set_params(features=None)) for name, make in methods.items()}
-    attacker = []
-    for n in rally_counts:
-        part = strokes[rally_number < n].reset_index(drop=True)
-        row = {"rallies": n, "attacker_strokes": int((part["hitter"] == "attacker").sum())}
-        for name, make in methods.items():
-            est = make().fit(part, "attacker", ["feeder"])
-            row[name] = round(reward_cosine(truth, est.raw_weights_, est.feature_scale_["std"]), 3)
-        attacker.append(row)
-    paper = simulate(load_scenario(SCENARIOS / "paper.toml"), n_jobs=2)
-    experts = []
-    for player in ("expert_1", "expert_2"):
-        weights = paper.truth["players"][player]["weights"]
-        for horizon in (1, 3):
-            est = RelativeEntropyIRL(horizon=horizon, random_state=0).fit(paper.strokes, player)
-            experts.append({"player": player, "true_horizon": 3, "fitted_horizon": horizon,
-                            "strokes": int((paper.strokes["hitter"] == player).sum()),
-                            "re_sampled": round(reward_cosine(weights, est.raw_weights_,
-                                                              est.feature_scale_["std"]), 3)})
-    return {"attacker": attacker, "paper_experts": experts}
+
+def top3(weights: pd.Series, std: pd.Series) -> set[str]:
+    """Give the three style features of largest |weight|·std (cells centred; won and lost aside)."""
+    scaled = (centre_cells(weights.reindex(std.index, fill_value=0.0)) * std).drop(list(OUTCOMES), errors="ignore")
+    return set(scaled.abs().sort_values(ascending=False).index[:3])
+
+
+def score(truth: dict, est) -> dict:
+    """Give cosine, sign agreement of won/lost and top-3 agreement of one fitted estimator."""
+    std = est.feature_scale_["std"]
+    learned = est.raw_weights_
+    true = pd.Series(truth, dtype=float)
+    signs = all(np.sign(learned.get(f, 0.0)) == np.sign(true.get(f, 0.0)) for f in OUTCOMES if true.get(f, 0.0))
+    return {"cosine": round(reward_cosine(truth, learned, std), 3), "signs": bool(signs),
+            "won_gt_lost": bool(learned.get("won", 0.0) > learned.get("lost", 0.0)),
+            "top3": round(len(top3(true, std) & top3(learned, std)) / 3, 3)}
+
+
+def run_cell(task: dict, cache: Path, methods: list[str]) -> list[dict]:
+    """Fit every method at H = 1 and the true horizon on one (player, opponent, seed, size) and score them."""
+    warnings.simplefilter("ignore")
+    strokes, profile = simulated(task["file"], task["player"], task["left"], task["opponent"], task["max_size"],
+                                 task["seed"], cache)
+    part = first_strokes(strokes, profile.id, task["size"])
+    truth = dict(profile.weights)
+    rows = []
+    for horizon in sorted({1, profile.horizon}):
+        for method in methods:
+            row = {**{k: task[k] for k in ("file", "opponent", "seed", "size")}, "player": profile.id,
+                   "left": profile.handedness == "left", "true_horizon": profile.horizon, "horizon": horizon,
+                   "method": method, "strokes": int((part["hitter"] == profile.id).sum())}
+            started = time.perf_counter()
+            try:
+                est = METHODS[method](horizon).fit(part, profile.id, ["random"] if "players" in method else None)
+                row.update(score(truth, est))
+            except FitError as exc:
+                row["error"] = str(exc)
+            row["seconds"] = round(time.perf_counter() - started, 2)
+            rows.append(row)
+    return rows
+
+
+def medians(rows: pd.DataFrame) -> pd.DataFrame:
+    """Give median cosine, share of sign agreement and median top-3 agreement per cell and method."""
+    rows = rows.copy()
+    rows["cell"] = np.where(rows["left"], "left-handed", rows["file"]) + " vs " + rows["opponent"]
+    keys = ["cell", "size", "horizon_kind", "method"]
+    rows["horizon_kind"] = np.where(rows["horizon"] == 1, "H=1", "H=true")
+    rows = rows[(rows["horizon"] == 1) | (rows["true_horizon"] > 1)]
+    table = rows.groupby(keys).agg(fits=("cosine", "size"), cosine=("cosine", "median"), signs=("signs", "mean"),
+                                   won_gt_lost=("won_gt_lost", "mean"), top3=("top3", "median"),
+                                   seconds=("seconds", "median"))
+    return table.round(3).reset_index()
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", type=int, nargs="+", default=[250, 500, 1000, 2000, 4000])
-    parser.add_argument("--seeds", type=int, default=3)
-    parser.add_argument("--rallies", type=int, nargs="+", default=[150, 300, 600, 1200],
-                        help="simulated attacker: rallies fitted on")
-    parser.add_argument("--no-simulator", action="store_true", help="toys only")
+    parser.add_argument("--full", action="store_true", help="the requirement's grid (five seeds, every player)")
+    parser.add_argument("--seeds", type=int, default=None, help="seeds per cell (default 3, 5 with --full)")
+    parser.add_argument("--sizes", type=int, nargs="+", default=None,
+                        help="expert strokes per fit (default 300 800; 300 1000 3000 with --full)")
+    parser.add_argument("--opponents", nargs="+", default=["skilled", "feeder"], choices=["skilled", "feeder"])
+    parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS))
+    parser.add_argument("--players", nargs="+", default=None, help="only these player ids")
+    parser.add_argument("--n-jobs", type=int, default=1)
+    parser.add_argument("--cache", type=Path, default=CACHE, help="directory of cached simulations")
+    parser.add_argument("--json", type=Path, default=None, help="also write every fit's row here")
     args = parser.parse_args()
-    warnings.simplefilter("ignore", FitWarning)
+    seeds = args.seeds or (5 if args.full else 3)
+    sizes = args.sizes or ([300, 1000, 3000] if args.full else [300, 800])
+    players = [p for p in grid_players(args.full) if args.players is None or p[1] in args.players]
+    tasks = [{"file": f, "player": p, "left": left, "opponent": o, "seed": 100 + s, "size": n, "max_size": max(sizes)}
+             for f, p, left in players for o in args.opponents for s in range(seeds) for n in sizes]
     started = time.perf_counter()
-    by_size = []
-    for n in args.sizes:
-        cosines: dict[str, list[float]] = {name: [] for name in [*METHODS, "re_own_candidates"]}
-        for seed in range(args.seeds):
-            toy = boltzmann_toy(n, random_state=seed)
-            for name, make in METHODS.items():
-                cosines[name].append(cosine(toy, make().fit(toy.strokes, "expert", ["novice"])))
-            own = toy.expert_candidates
-            ceiling = RelativeEntropyIRL(horizon=1).fit_windows(own[:, 0], own[:, 1:], feature_names=TOY_FEATURES)
-            std = METHODS["re_players"]().fit(toy.strokes, "expert").feature_scale_["std"]
-            cosines["re_own_candidates"].append(reward_cosine(toy.weights, ceiling.raw_weights_, std))
-        by_size.append({"expert_strokes": n, **{name: summarise(v) for name, v in cosines.items()}})
-
-    shifted = []
-    for seed in range(args.seeds):
-        toy = boltzmann_toy(2000, baseline_state_shift=0.3, random_state=seed)
-        shifted.append({name: cosine(toy, METHODS[name]().fit(toy.strokes, "expert", ["novice"]))
-                        for name in ("re_sampled", "re_players", "mms_source")})
-    proposals = {}
-    for flight in ("uniform", "ballistic"):
-        values = {"uniform": [], "ballistic": []}
-        for seed in range(args.seeds):
-            toy = boltzmann_toy(2000, flight=flight, random_state=seed)
-            for elevation in values:
-                est = RelativeEntropyIRL(horizon=1, features=TOY_FEATURES, elevation=elevation, random_state=0)
-                values[elevation].append(cosine(toy, est.fit(toy.strokes, "expert")))
-        proposals[f"{flight}_candidates"] = {f"elevation_{k}": summarise(v) for k, v in values.items()}
-    print(json.dumps({
-        "benchmark": "irl_recovery", "beta": 8.0, "candidates_per_stroke": 32, "features": len(TOY_FEATURES),
-        "seeds": args.seeds, "by_size": by_size,
-        "shifted_baseline_states_2000": {name: summarise([s[name] for s in shifted]) for name in shifted[0]},
-        "elevation_proposals_2000": proposals,
-        "simulator": None if args.no_simulator else simulator_figures(args.rallies),
-        "seconds": round(time.perf_counter() - started, 1),
-    }, indent=2))
+    parts = Parallel(n_jobs=args.n_jobs)(delayed(run_cell)(t, args.cache, args.methods) for t in tasks)
+    rows = pd.DataFrame([r for part in parts for r in part])
+    if args.json:
+        args.json.write_text(rows.to_json(orient="records", indent=1))
+    table = medians(rows.dropna(subset=["cosine"]))
+    errors = rows[rows["cosine"].isna()] if "cosine" in rows else rows
+    head = {"benchmark": "irl_recovery", "grid": "full" if args.full else "reduced", "seeds": seeds, "sizes": sizes,
+            "players": [p[1] + ("_left" if p[2] else "") for p in players],
+            "seconds": round(time.perf_counter() - started, 1)}
+    failed = (errors[["player", "method", "horizon", "size", "error"]].to_dict(orient="records")
+              if "error" in errors else [])
+    lines = ",\n  ".join(json.dumps(r) for r in table.to_dict(orient="records"))
+    print(json.dumps(head)[:-1] + f', "errors": {json.dumps(failed)},\n "medians": [\n  {lines}\n ]}}')
 
 
 if __name__ == "__main__":
