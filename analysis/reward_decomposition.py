@@ -1,0 +1,234 @@
+"""Where RE loses the reward on simulated skilled play: oracle swaps, one ingredient at a time given its true value.
+
+Two simulated subjects play a skilled opponent: a greedy one (H = 1) and a planning one
+(H = 2), with the same reward. The default fit (RE, sampled alternatives, H = 1) is
+repeated with one ingredient replaced by what the simulator knows:
+
+* **alternatives' outcomes**: the planner's own P(won) and P(lost) of each alternative
+  shot at the recorded state, instead of the cross-fitted outcome model;
+* **proposal**: the planner's own candidate distribution (uniform aims, speeds up to the
+  player's comfort-dependent cap), instead of the learned speed range;
+* **execution noise**: every recorded shot as it was intended (the planner's target, no
+  latent aims), instead of where the ball went;
+* **observed shot's outcomes**: the planner's odds at the observed shot's aims, instead of
+  the outcome model's expectation there;
+* **ε = 0**, instead of the Hoeffding tolerance on the style features;
+* **the true horizon** (H = 2 for the planning subject);
+* **all but ε** together (ε = 0 is shown alone: it is no oracle, see its row).
+
+Each row gives the median cosine over seeds and the share of the default's gap (1 − cosine)
+the swap closes. Writes the table into docs/rewards.md (between its markers).
+
+    python analysis/reward_decomposition.py [--seeds 3] [--rallies 450] [--out docs/rewards.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import dataclasses
+import tomllib
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pingpong_irl import RelativeEntropyIRL, reward_cosine
+from pingpong_irl.irl import ShotSampler, outcomes, shots
+from pingpong_irl.sim import parse_scenario, simulate
+from pingpong_irl.sim.planning import MAX_TOPSPIN, Situation, assess, shots_to, speed_cap
+
+REPO = Path(__file__).resolve().parents[1]
+BEGIN, END = "<!-- begin decomposition (analysis/reward_decomposition.py) -->", "<!-- end decomposition -->"
+SCENARIO = """
+[simulation]
+seed = 0
+
+[[players]]
+id = "opponent"
+horizon = 1
+rationality = 5.0
+execution_noise = 0.05
+weights = { cell_long_mid = 0.3, opp_distance = 0.5, won = 3.0, lost = -3.0 }
+
+[[players]]
+id = "subject"
+horizon = 1
+rationality = 8.0
+execution_noise = 0.045
+max_speed = 26.0
+weights = { cell_long_bh = 0.6, cell_short_fh = -0.5, opp_distance = 1.2, elbow_distance = -0.6, ball_speed = 0.08, \
+            angle_elevation = -1.0, won = 3.0, lost = -3.0 }
+
+[[matches]]
+players = ["subject", "opponent"]
+rallies = 450
+"""
+SWAPS = ("default", "alternatives' outcomes", "proposal", "execution noise", "observed shot's outcomes",
+         "epsilon = 0", "true horizon", "all but epsilon")
+
+
+class Planner:
+    """The simulated hitter's own outcome odds and candidate speeds at recorded strokes."""
+
+    def __init__(self, hitter, receiver):
+        self.hitter, self.receiver = hitter, receiver
+
+    def situation(self, stroke_shots, rows) -> Situation:
+        table = stroke_shots.strokes.iloc[rows]
+        sign = stroke_shots.sign[rows]
+        hit = stroke_shots.hit[rows]
+        column = lambda c: table[c].to_numpy(dtype=float)  # noqa: E731
+        return Situation(hit[:, 0], hit[:, 1], hit[:, 2], column("comfort"), sign * column("receiver_y"),
+                         sign * column("receiver_vy"))
+
+    def odds(self, stroke_shots, rows, candidates) -> tuple[np.ndarray, np.ndarray]:
+        """Give (won, lost) of the candidate shots as the planner expects them."""
+        situation = self.situation(stroke_shots, rows)
+        speed = np.broadcast_to(candidates.speed, candidates.aim_x.shape)
+        planned = shots_to(situation, candidates.aim_x, candidates.aim_y, np.nan_to_num(speed, nan=10.0), self.hitter)
+        outlook = assess(situation, planned, self.hitter, self.receiver, look_ahead=False)
+        return outlook.features["won"], outlook.features["lost"]
+
+    def top_speed(self, stroke_shots, rows) -> np.ndarray:
+        return speed_cap(self.hitter, stroke_shots.strokes.iloc[rows]["comfort"].to_numpy(dtype=float))
+
+
+@contextlib.contextmanager
+def oracle_outcomes(planner: Planner, width: int):
+    """Use the planner's odds for every outcome query over ``width`` candidates per stroke (others unchanged)."""
+    learned = outcomes.OutcomeModel.predict
+
+    def predict(self, stroke_shots, rows, candidates):
+        if candidates.aim_x.shape[1] == width:
+            return planner.odds(stroke_shots, rows, candidates)
+        return learned(self, stroke_shots, rows, candidates)
+
+    outcomes.OutcomeModel.predict = predict
+    try:
+        yield
+    finally:
+        outcomes.OutcomeModel.predict = learned
+
+
+@contextlib.contextmanager
+def oracle_proposal(planner: Planner):
+    """Draw the alternatives' speeds as the planner draws its candidates'."""
+    fit, top = shots.ShotProposal.fit, shots.ShotProposal.top_speed
+
+    def fitted(self, *args, **kwargs):
+        out = fit(self, *args, **kwargs)
+        self.speed_range_ = (planner.hitter.min_speed, planner.hitter.max_speed)
+        return out
+
+    shots.ShotProposal.fit = fitted
+    shots.ShotProposal.top_speed = lambda self, stroke_shots, rows: planner.top_speed(stroke_shots, rows)
+    try:
+        yield
+    finally:
+        shots.ShotProposal.fit, shots.ShotProposal.top_speed = fit, top
+
+
+def as_intended(strokes: pd.DataFrame, profile) -> pd.DataFrame:
+    """Give the strokes with the player's shots landing where they were aimed, launched by the flight model."""
+    from pingpong_irl.ballistics import launch_between
+
+    out = strokes.copy()
+    own = (out["hitter"] == profile.id).to_numpy() & (out["stroke_index"] > 0).to_numpy()
+    t = out.loc[own]
+    speed = np.sqrt(t["vx"] ** 2 + t["vy"] ** 2 + t["vz"] ** 2).to_numpy()
+    spin = np.minimum(profile.topspin_per_speed * speed, MAX_TOPSPIN)
+    flight = launch_between(t["hit_x"].to_numpy(), t["hit_y"].to_numpy(), t["hit_z"].to_numpy(),
+                            t["target_x"].to_numpy(), t["target_y"].to_numpy(), speed, spin)
+    ok = flight.feasible & np.isfinite(flight.velocity).all(axis=-1)
+    index = t.index[ok]
+    out.loc[index, "bounce_x"], out.loc[index, "bounce_y"] = t["target_x"][ok], t["target_y"][ok]
+    out.loc[index, ["vx", "vy", "vz"]] = flight.velocity[ok]
+    return out
+
+
+def fit(strokes, truth, horizon, *, epsilon="auto", n_aims=16) -> float:
+    est = RelativeEntropyIRL(horizon=horizon, epsilon=epsilon, alternatives=ShotSampler(n_aims=n_aims),
+                             random_state=0).fit(strokes, "subject")
+    return reward_cosine(truth, est.raw_weights_, est.feature_scale_["std"])
+
+
+def decompose(strokes: pd.DataFrame, profiles: dict, true_horizon: int) -> dict[str, float]:
+    """Give the cosine of each swap on one simulation."""
+    truth = dict(profiles["subject"].weights)
+    planner = Planner(profiles["subject"], profiles["opponent"])
+    k, m = ShotSampler().n_alternatives, ShotSampler().n_aims
+    out = {"default": fit(strokes, truth, 1)}
+    with oracle_outcomes(planner, k):
+        out["alternatives' outcomes"] = fit(strokes, truth, 1)
+    with oracle_proposal(planner):
+        out["proposal"] = fit(strokes, truth, 1)
+    out["execution noise"] = fit(as_intended(strokes, profiles["subject"]), truth, 1, n_aims=0)
+    with oracle_outcomes(planner, m):
+        out["observed shot's outcomes"] = fit(strokes, truth, 1)
+    out["epsilon = 0"] = fit(strokes, truth, 1, epsilon=0.0)
+    out["true horizon"] = fit(strokes, truth, true_horizon) if true_horizon > 1 else np.nan
+    # Everything but ε at once: intended shots (one candidate each), the planner's odds and proposal, true H.
+    with oracle_outcomes(planner, 1), oracle_proposal(planner):
+        with oracle_outcomes(planner, k):
+            out["all but epsilon"] = fit(as_intended(strokes, profiles["subject"]), truth, true_horizon, n_aims=0)
+    return out
+
+
+def table(results: pd.DataFrame) -> list[str]:
+    lines = ["| swap (given its true value) | " + " | ".join(f"{s}: cosine | gap closed" for s in results.columns)
+             + " |", "|---" * (1 + 2 * len(results.columns)) + "|"]
+    for swap in SWAPS:
+        cells = []
+        for subject in results.columns:
+            value, base = results.loc[swap, subject], results.loc["default", subject]
+            closed = "" if swap == "default" or not np.isfinite(value) else f"{(value - base) / (1 - base):+.0%}"
+            cells += ["n/a" if not np.isfinite(value) else f"{value:.3f}", closed]
+        lines.append(f"| {swap} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def replace_block(path: Path, body: list[str]) -> None:
+    text = path.read_text() if path.exists() else ""
+    block = "\n".join([BEGIN, "", *body, "", END])
+    if BEGIN in text:
+        head, rest = text.split(BEGIN, 1)
+        text = head + block + rest.split(END, 1)[1]
+    else:
+        text = text.rstrip() + "\n\n" + block + "\n"
+    path.write_text(text)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--rallies", type=int, default=450)
+    parser.add_argument("--out", type=Path, default=REPO / "docs" / "rewards.md")
+    args = parser.parse_args()
+    warnings.simplefilter("ignore")
+    base = parse_scenario(tomllib.loads(SCENARIO))
+    columns, sizes = {}, {}
+    for horizon in (1, 2):
+        profiles = dict(base.players)
+        profiles["subject"] = dataclasses.replace(profiles["subject"], horizon=horizon)
+        scenario = dataclasses.replace(base, players=profiles,
+                                       matches=(dataclasses.replace(base.matches[0], rallies=args.rallies),))
+        runs = []
+        for seed in range(args.seeds):
+            strokes = simulate(scenario, seed=200 + seed).strokes
+            sizes.setdefault(horizon, []).append(int((strokes["hitter"] == "subject").sum()))
+            runs.append(decompose(strokes, profiles, horizon))
+        columns[f"H = {horizon} subject"] = pd.DataFrame(runs).median()
+    results = pd.DataFrame(columns).reindex(list(SWAPS))
+    body = ["Generated by `analysis/reward_decomposition.py`; do not edit by hand.", "",
+            f"Subject against a skilled opponent (rationality 5), {args.rallies} rallies per simulation "
+            f"({min(min(v) for v in sizes.values())}–{max(max(v) for v in sizes.values())} subject strokes), "
+            f"median over {args.seeds} seeds; default fit: RE, sampled alternatives, H = 1. "
+            f"Gap closed = (cosine − default) / (1 − default).", "", *table(results)]
+    replace_block(args.out, body)
+    print("\n".join(body))
+
+
+if __name__ == "__main__":
+    main()
