@@ -6,7 +6,8 @@ first rallies holding ``--strokes`` of its strokes, fits ``RelativeEntropyIRL(ho
 parts, measured by wrapping them (the stroke table and features; the proposal's quantile
 GBM; the outcome model's GBMs and calibration; the continuation's k-NN, fitted and
 queried; building the choice sets, which includes the outcome and continuation queries;
-the L-BFGS-B solver). Timings on a shared machine under load are upper bounds.
+the L-BFGS-B solver), and the CPU time of the process with the load average, since timings on a
+shared machine under load are upper bounds.
 
     python benchmarks/irl_cost.py [--strokes 2000] [--repeats 3]
 """
@@ -16,6 +17,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import time
 import warnings
 from collections import defaultdict
@@ -77,15 +79,18 @@ def main() -> None:
     strokes = strokes_of(args.strokes)
     for owner, name, label in PARTS:
         timed(owner, name, label)
-    walls = []
+    walls, cpu = [], []
     for _ in range(args.repeats):
-        started = time.perf_counter()
+        started, used = time.perf_counter(), time.process_time()
         est = RelativeEntropyIRL(horizon=2, random_state=0).fit(strokes, "placer_1")
         walls.append(time.perf_counter() - started)
+        cpu.append(time.process_time() - used)
     print(json.dumps({
         "benchmark": "irl_cost", "expert_strokes": int((strokes["hitter"] == "placer_1").sum()),
         "choice_sets": int(est.diagnostics_["n_windows"]), "repeats": args.repeats,
-        "fit_seconds_median": round(float(np.median(walls)), 3), "target_seconds": 1.0,
+        "fit_seconds_median": round(float(np.median(walls)), 3),
+        "fit_cpu_seconds_median": round(float(np.median(cpu)), 3),
+        "target_seconds": 1.0, "load_average_1min": round(os.getloadavg()[0], 2),
         "parts_seconds_per_fit": {label: round(SPENT[label] / args.repeats, 3) for _, _, label in PARTS},
     }, indent=1))
 
