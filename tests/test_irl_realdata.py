@@ -1,0 +1,95 @@
+"""Default fits on the recorded datasets: the signs of the outcome weights on Sony Ace, and every dataset either
+learns something or says in one sentence why it cannot (figures: analysis/rewards_realdata.py, docs/rewards.md)."""
+
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pingpong_irl import FitWarning, RelativeEntropyIRL
+from pingpong_irl.cli import main
+
+DATA = Path(os.environ.get("PINGPONG_IRL_DATA", Path(__file__).resolve().parents[2] / "shared" / "data"))
+SONY_PLAYERS = ("Elite A", "Elite B", "Elite C", "Elite D", "Elite E", "Pro 1", "Pro 2")
+ROBOT_REASON = ("measured: the robot's learned won is below its lost (raw -3.8 against -3.7 per unit at the "
+                "defaults): it picks shots less likely to win than its sampled alternatives; docs/rewards.md")
+
+
+def _data(*parts) -> Path:
+    if not DATA.is_dir():
+        pytest.skip(f"recorded datasets not found at {DATA} (set PINGPONG_IRL_DATA to their folder)")
+    return DATA.joinpath(*parts)
+
+
+@pytest.fixture(scope="module")
+def sony():
+    from pingpong_irl.loaders import load_sony_ace
+
+    strokes, _ = load_sony_ace(_data("sony_ace", "match_data.csv"))
+    return strokes
+
+
+@pytest.mark.realdata
+@pytest.mark.slow
+@pytest.mark.parametrize("player", [*SONY_PLAYERS, pytest.param("robot", marks=pytest.mark.xfail(
+    strict=False, reason=ROBOT_REASON))])
+def test_every_sony_player_fitted_alone_values_winning_above_failing(sony, player):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FitWarning)
+        est = RelativeEntropyIRL(horizon=1, random_state=0).fit(sony, player)
+    assert est.raw_weights_["won"] > est.raw_weights_["lost"], est.raw_weights_[["won", "lost"]]
+
+
+def _loaded(fmt: str, paths: list[Path], tmp_path: Path) -> Path:
+    out = tmp_path / "strokes.parquet"
+    assert main(["load", fmt, *map(str, paths), "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+def _infer(strokes: Path, method: str, horizon: int, expert: str, tmp_path: Path) -> tuple[int, Path]:
+    out = tmp_path / f"{method}_{horizon}.json"
+    code = main(["infer", str(strokes), "--method", method, "--horizon", str(horizon), "--experts", expert,
+                 "--json", str(out), "--quiet"])
+    return code, out
+
+
+@pytest.mark.realdata
+@pytest.mark.slow
+@pytest.mark.parametrize("expert", ["ALEXIS-LEBRUN", "MA-LONG"])
+def test_default_fits_on_the_enriched_lyon_file_learn_non_zero_weights(tmp_path, expert):
+    import json
+
+    strokes = _loaded("lyon", [_data("lyon", "ALEXIS-LEBRUN_vs_MA-LONG_annotation_enrichi2.csv")], tmp_path)
+    for method in ("re", "mms", "mmg"):
+        for horizon in (1, 2):
+            code, out = _infer(strokes, method, horizon, expert, tmp_path)
+            assert code == 0, (method, horizon)
+            weights = json.loads(out.read_text())["weights"]
+            raw = np.array([w["raw"] for w in weights.values()])
+            assert np.isfinite(raw).all() and (np.abs(raw) > 1e-6).any(), (method, horizon, weights)
+
+
+@pytest.mark.realdata
+@pytest.mark.slow
+@pytest.mark.parametrize("fmt, folder", [("tt3d", "tt3d"), ("palsim", "palsim")])
+def test_default_fits_on_tt3d_and_palsim_learn_or_give_the_one_sentence_reason(tmp_path, capsys, fmt, folder):
+    import json
+
+    import pandas as pd
+
+    paths = [_data(folder)] if fmt == "tt3d" else sorted(_data(folder).glob("20*.json"))
+    strokes = _loaded(fmt, paths, tmp_path)
+    expert = str(sorted(pd.read_parquet(strokes)["hitter"].astype(str).unique())[0])
+    capsys.readouterr()
+    for method in ("re", "mms", "mmg"):
+        code, out = _infer(strokes, method, 1, expert, tmp_path)
+        said = capsys.readouterr().err.strip()
+        if code == 0:
+            raw = np.array([w["raw"] for w in json.loads(out.read_text())["weights"].values()])
+            assert np.isfinite(raw).all() and (np.abs(raw) > 1e-6).any(), method
+        else:
+            assert not out.exists() and "Traceback" not in said
+            message = said.removeprefix("pingpong-irl: error: ")
+            assert message.endswith(".") and message.count(". ") == 0 and "\n" not in message, said
