@@ -12,14 +12,17 @@ repeated with one ingredient replaced by what the simulator knows:
   latent aims), instead of where the ball went;
 * **observed shot's outcomes**: the planner's odds at the observed shot's aims, instead of
   the outcome model's expectation there;
-* **ε = 0**, instead of the Hoeffding tolerance on the style features;
 * **the true horizon** (H = 2 for the planning subject);
-* **all but ε** together (ε = 0 is shown alone: it is no oracle, see its row).
+* **all** of them together.
 
-Each row gives the median cosine over seeds and the share of the default's gap (1 − cosine)
+Every row is fitted at the default ε (Hoeffding's bound on the style features) and at
+ε = 0: the tolerance zeroes small style weights and so hides a misspecified choice model,
+which ε = 0 shows.
+
+Each row gives the median cosines over seeds and the share of the default's gap (1 − cosine)
 the swap closes. Writes the table into docs/rewards.md (between its markers).
 
-    python analysis/reward_decomposition.py [--seeds 3] [--rallies 450] [--out docs/rewards.md]
+    python analysis/reward_decomposition.py [--seeds 3] [--rallies 300] [--out docs/rewards.md]
 """
 
 from __future__ import annotations
@@ -65,8 +68,6 @@ weights = { cell_long_bh = 0.6, cell_short_fh = -0.5, opp_distance = 1.2, elbow_
 players = ["subject", "opponent"]
 rallies = 450
 """
-SWAPS = ("default", "alternatives' outcomes", "proposal", "execution noise", "observed shot's outcomes",
-         "epsilon = 0", "true horizon", "all but epsilon")
 
 
 class Planner:
@@ -148,44 +149,51 @@ def as_intended(strokes: pd.DataFrame, profile) -> pd.DataFrame:
     return out
 
 
-def fit(strokes, truth, horizon, *, epsilon="auto", n_aims=16) -> float:
-    est = RelativeEntropyIRL(horizon=horizon, epsilon=epsilon, alternatives=ShotSampler(n_aims=n_aims),
-                             random_state=0).fit(strokes, "subject")
-    return reward_cosine(truth, est.raw_weights_, est.feature_scale_["std"])
+def fit(strokes, truth, horizon, *, n_aims=16) -> dict[str, float]:
+    """Give the cosine and the style cosine (won and lost left out) of the fit at ε "auto" and at ε = 0."""
+    out = {}
+    for label, epsilon in (("", "auto"), (" ε=0", 0.0)):
+        est = RelativeEntropyIRL(horizon=horizon, epsilon=epsilon, alternatives=ShotSampler(n_aims=n_aims),
+                                 random_state=0).fit(strokes, "subject")
+        std = est.feature_scale_["std"]
+        out["cosine" + label] = reward_cosine(truth, est.raw_weights_, std)
+        out["style" + label] = reward_cosine(truth, est.raw_weights_, std.drop(["won", "lost"], errors="ignore"))
+    return out
 
 
-def decompose(strokes: pd.DataFrame, profiles: dict, true_horizon: int) -> dict[str, float]:
-    """Give the cosine of each swap on one simulation."""
+def decompose(strokes: pd.DataFrame, profiles: dict, true_horizon: int) -> pd.DataFrame:
+    """Give the cosines of each swap on one simulation (rows: swaps)."""
     truth = dict(profiles["subject"].weights)
     planner = Planner(profiles["subject"], profiles["opponent"])
     k, m = ShotSampler().n_alternatives, ShotSampler().n_aims
+    intended = as_intended(strokes, profiles["subject"])
     out = {"default": fit(strokes, truth, 1)}
     with oracle_outcomes(planner, k):
         out["alternatives' outcomes"] = fit(strokes, truth, 1)
     with oracle_proposal(planner):
         out["proposal"] = fit(strokes, truth, 1)
-    out["execution noise"] = fit(as_intended(strokes, profiles["subject"]), truth, 1, n_aims=0)
+    out["execution noise"] = fit(intended, truth, 1, n_aims=0)
     with oracle_outcomes(planner, m):
         out["observed shot's outcomes"] = fit(strokes, truth, 1)
-    out["epsilon = 0"] = fit(strokes, truth, 1, epsilon=0.0)
-    out["true horizon"] = fit(strokes, truth, true_horizon) if true_horizon > 1 else np.nan
-    # Everything but ε at once: intended shots (one candidate each), the planner's odds and proposal, true H.
+    if true_horizon > 1:
+        out["true horizon"] = fit(strokes, truth, true_horizon)
+    # Everything at once: intended shots (one candidate each), the planner's odds and proposal, the true horizon.
     with oracle_outcomes(planner, 1), oracle_proposal(planner):
         with oracle_outcomes(planner, k):
-            out["all but epsilon"] = fit(as_intended(strokes, profiles["subject"]), truth, true_horizon, n_aims=0)
-    return out
+            out["all"] = fit(intended, truth, true_horizon, n_aims=0)
+    return pd.DataFrame(out).T
 
 
 def table(results: pd.DataFrame) -> list[str]:
-    lines = ["| swap (given its true value) | " + " | ".join(f"{s}: cosine | gap closed" for s in results.columns)
-             + " |", "|---" * (1 + 2 * len(results.columns)) + "|"]
-    for swap in SWAPS:
-        cells = []
-        for subject in results.columns:
-            value, base = results.loc[swap, subject], results.loc["default", subject]
-            closed = "" if swap == "default" or not np.isfinite(value) else f"{(value - base) / (1 - base):+.0%}"
-            cells += ["n/a" if not np.isfinite(value) else f"{value:.3f}", closed]
-        lines.append(f"| {swap} | " + " | ".join(cells) + " |")
+    """Give the Markdown table of one subject: cosines per swap, and the share of the default's gap each closes."""
+    lines = ["| swap (given its true value) | cosine | gap closed | style cosine | cosine, ε = 0 | gap closed, ε = 0 "
+             "| style cosine, ε = 0 |", "|---|---|---|---|---|---|---|"]
+    base = results.loc["default"]
+    for swap, row in results.iterrows():
+        closed = ["", ""] if swap == "default" else [
+            f"{(row[c] - base[c]) / (1 - base[c]):+.0%}" for c in ("cosine", "cosine ε=0")]
+        lines.append(f"| {swap} | {row['cosine']:.3f} | {closed[0]} | {row['style']:.3f} | {row['cosine ε=0']:.3f} "
+                     f"| {closed[1]} | {row['style ε=0']:.3f} |")
     return lines
 
 
@@ -203,29 +211,34 @@ def replace_block(path: Path, body: list[str]) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
-    parser.add_argument("--rallies", type=int, default=450)
+    parser.add_argument("--rallies", type=int, default=300)
+    parser.add_argument("--cache", type=Path, default=Path.home() / ".cache" / "pingpong-irl-bench")
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "rewards.md")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
     base = parse_scenario(tomllib.loads(SCENARIO))
-    columns, sizes = {}, {}
+    body = ["Generated by `analysis/reward_decomposition.py`; do not edit by hand.", "",
+            f"A subject against a skilled opponent (rationality 5), {args.rallies} rallies per simulation, median "
+            f"over {args.seeds} seeds; the default fit is RE with sampled alternatives at H = 1, at its default ε "
+            f"and at ε = 0. Cosine over every feature; style cosine without won and lost. Gap closed = "
+            f"(cosine − default) / (1 − default)."]
     for horizon in (1, 2):
         profiles = dict(base.players)
         profiles["subject"] = dataclasses.replace(profiles["subject"], horizon=horizon)
         scenario = dataclasses.replace(base, players=profiles,
                                        matches=(dataclasses.replace(base.matches[0], rallies=args.rallies),))
-        runs = []
+        runs, sizes = [], []
         for seed in range(args.seeds):
-            strokes = simulate(scenario, seed=200 + seed).strokes
-            sizes.setdefault(horizon, []).append(int((strokes["hitter"] == "subject").sum()))
+            path = args.cache / f"decomposition_h{horizon}_r{args.rallies}_s{200 + seed}.parquet"
+            if not path.exists():  # simulations are cached outside the repository
+                args.cache.mkdir(parents=True, exist_ok=True)
+                simulate(scenario, seed=200 + seed).strokes.to_parquet(path)
+            strokes = pd.read_parquet(path)
+            sizes.append(int((strokes["hitter"] == "subject").sum()))
             runs.append(decompose(strokes, profiles, horizon))
-        columns[f"H = {horizon} subject"] = pd.DataFrame(runs).median()
-    results = pd.DataFrame(columns).reindex(list(SWAPS))
-    body = ["Generated by `analysis/reward_decomposition.py`; do not edit by hand.", "",
-            f"Subject against a skilled opponent (rationality 5), {args.rallies} rallies per simulation "
-            f"({min(min(v) for v in sizes.values())}–{max(max(v) for v in sizes.values())} subject strokes), "
-            f"median over {args.seeds} seeds; default fit: RE, sampled alternatives, H = 1. "
-            f"Gap closed = (cosine − default) / (1 − default).", "", *table(results)]
+        results = pd.concat(runs).groupby(level=0, sort=False).median()
+        body += ["", f"**Subject with H = {horizon}** ({min(sizes)}–{max(sizes)} subject strokes per seed):", "",
+                 *table(results)]
     replace_block(args.out, body)
     print("\n".join(body))
 
