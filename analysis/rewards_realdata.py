@@ -122,7 +122,8 @@ def other_tables(data: Path, work: Path) -> list[str]:
                 notes = [*diagnostics.get("warnings", []), *(
                     [f"left out as mostly missing: {', '.join(diagnostics['left_out_mostly_missing'])}"]
                     if diagnostics.get("left_out_mostly_missing") else [])]
-                note = "; ".join(notes).replace("|", "/")
+                more = f" (+{len(notes) - 1} more in the JSON's diagnostics)" if len(notes) > 1 else ""
+                note = (notes[0] + more).replace("|", "/") if notes else ""
                 lines.append(f"| {label} ({experts[0]}) | {method} | {horizon} | {code} | {nonzero}/{len(weights)} | "
                              f"{largest} | {note} |")
     return lines
