@@ -151,7 +151,18 @@ def compute_features(strokes: pd.DataFrame, *, smash_threshold: float = DEFAULT_
     values = shot_features(columns, outcome, forehand, given_cell=given_cell,
                            smash_threshold=smash_threshold, elbow_offset=elbow_offset)
 
-    landed = outcome < 2
+    unknown = outcome == OUTCOME_CODES["unknown"]
+    landed = (outcome < 2) | (unknown & np.isfinite(columns["bounce_x"]))
+    if "let" in strokes.columns:  # a let is replayed: its rally is no point, won nor lost
+        let = strokes["let"].fillna(False).to_numpy(dtype=bool)
+        for name in ("won", "lost"):
+            if name in values:
+                values[name] = np.where(let, np.nan, values[name])
+        if let.any():
+            notes.append(f"won, lost: unavailable for the {int(let.sum())} strokes of lets (replayed, not points)")
+    if unknown.any():
+        notes.append(f"won, lost: unavailable for {int(unknown.sum())} last strokes of rallies whose end the "
+                     f"source does not show")
     if "elbow_distance" in values:
         no_line = landed & ~np.isfinite(columns["receiver_x"])
         if no_line.any():
@@ -164,13 +175,15 @@ def compute_features(strokes: pd.DataFrame, *, smash_threshold: float = DEFAULT_
     bx = columns["bounce_x"]
     use_given = landed & ~np.isfinite(bx) & (given_cell >= 0)
     unavailable, missing = _availability(strokes, col, values, landed, use_given)
+    if "elbow_distance" in unavailable:  # its assumptions describe a feature the table does not get
+        notes = [note for note in notes if not note.startswith("elbow_distance:")]
     frame = pd.DataFrame({k: v for k, v in values.items() if k not in unavailable}, index=strokes.index)
     settings = {"smash_threshold": float(smash_threshold), "elbow_offset": float(elbow_offset),
                 "default_handedness": default_handedness}
     return StrokeFeatures(frame, unavailable, missing, tuple(notes), settings)
 
 
-OUTCOME_CODES = {"in": 0, "winner": 1, "net": 2, "out": 3}
+OUTCOME_CODES = {"in": 0, "winner": 1, "net": 2, "out": 3, "unknown": 4}
 """Integer codes of the outcomes, as :func:`shot_features` takes them."""
 
 _SHOT_COLUMNS = ("hit_x", "hit_y", "vx", "vy", "vz", "bounce_x", "bounce_y", "receiver_x", "receiver_y",
@@ -203,7 +216,8 @@ def shot_features(columns: Mapping[str, np.ndarray], outcome: np.ndarray, foreha
     forehand = np.broadcast_to(np.asarray(forehand, dtype=float), shape)
     sign = hitter_side_sign(get("hit_x"), get("vx"), get("bounce_x"))
     bx, by = sign * get("bounce_x"), sign * get("bounce_y")
-    failed = outcome >= 2
+    failed = (outcome == 2) | (outcome == 3)
+    unended = outcome == 4  # the source does not show how the rally ended
     placed = np.isfinite(bx) & np.isfinite(by) & (bx > 0.0) & ~failed
     bx_in = np.clip(bx, 0.0, HALF_LENGTH)
     by_in = np.clip(by, -HALF_WIDTH, HALF_WIDTH)
@@ -249,9 +263,9 @@ def shot_features(columns: Mapping[str, np.ndarray], outcome: np.ndarray, foreha
     if "smash" in wanted:
         values["smash"] = np.where(np.isnan(speed), np.nan, (speed >= smash_threshold).astype(float))
     if "won" in wanted:
-        values["won"] = (outcome == 1).astype(float)
+        values["won"] = np.where(unended, np.nan, (outcome == 1).astype(float))
     if "lost" in wanted:
-        values["lost"] = failed.astype(float)
+        values["lost"] = np.where(unended, np.nan, failed.astype(float))
     return values
 
 

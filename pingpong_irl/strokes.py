@@ -21,9 +21,10 @@ from .errors import StrokeTableError, first_line
 from .fileio import atomic_output
 from .table import HALF_LENGTH, HALF_WIDTH
 
-OUTCOMES = ("in", "winner", "net", "out")
+OUTCOMES = ("in", "winner", "net", "out", "unknown")
 """`in`: returned and play went on; `winner`: the receiver did not return a good ball (missed it, or its
-return failed); `net`/`out`: the stroke failed."""
+return failed); `net`/`out`: the stroke failed; `unknown`: the last recorded stroke of a rally whose end the
+source does not show (its ``won``/``lost`` are unavailable, and the rally has no winner)."""
 HANDEDNESS = ("right", "left")
 CELL_LABELS = tuple(f"{d}_{s}" for d in ("short", "mid", "long") for s in ("fh", "mid", "bh"))
 """Values of the optional ``bounce_cell`` column (a source's placement zone as a cell)."""
@@ -38,7 +39,7 @@ class Column:
     """One documented column: its kind (how it is checked and stored) and meaning."""
 
     name: str
-    kind: str  # "id", "index", "float", "outcome", "handedness", "cell", "text"
+    kind: str  # "id", "optional_id", "index", "float", "outcome", "handedness", "cell", "text"
     description: str
 
 
@@ -59,7 +60,7 @@ REQUIRED_COLUMNS: dict[str, Column] = {c.name: c for c in (
     Column("bounce_y", "float", "y of the bounce on the receiver's half [m]; NaN when none"),
     Column("t_bounce", "float", "time of that bounce [s]; NaN when none"),
     Column("outcome", "outcome", "in, winner, net or out"),
-    Column("rally_winner", "id", "player id of who won the rally"),
+    Column("rally_winner", "optional_id", "player id of who won the rally; empty when the source does not show it"),
 )}
 
 OPTIONAL_COLUMNS: dict[str, Column] = {c.name: c for c in (
@@ -79,6 +80,7 @@ OPTIONAL_COLUMNS: dict[str, Column] = {c.name: c for c in (
     Column("zone", "text", "the source's own placement code"),
     Column("bounce_cell", "cell", "the source's placement as a cell label (short_fh … long_bh)"),
     Column("source", "text", "name of the loader (or simulator) that produced the stroke"),
+    Column("let", "flag", "the stroke's rally is a let (replayed, not a point): no winner, won/lost unavailable"),
 )}
 
 DOCUMENTED_COLUMNS: dict[str, Column] = {**REQUIRED_COLUMNS, **OPTIONAL_COLUMNS}
@@ -93,12 +95,15 @@ _CATEGORIES = {
 }
 
 
-def validate_strokes(frame: pd.DataFrame, source: str | os.PathLike = "stroke table") -> pd.DataFrame:
+def validate_strokes(frame: pd.DataFrame, source: str | os.PathLike = "stroke table", *,
+                     first_line: int | None = None) -> pd.DataFrame:
     """Give a validated, normalised copy of ``frame``; raise :class:`StrokeTableError` if invalid.
 
-    ``source`` names the input in messages (a file name, or a description).
+    ``source`` names the input in messages (a file name, or a description). ``first_line``
+    is the file line of the frame's first row (2 for a CSV with a header): messages then
+    name rows by file line, as a person finds them in an editor; otherwise by row from 0.
     """
-    where = str(source)
+    where = _Place(str(source), first_line)
     if not isinstance(frame, pd.DataFrame):
         raise StrokeTableError(f"{where}: expected a pandas DataFrame of strokes, got {type(frame).__name__}.")
     missing = [name for name in REQUIRED_COLUMNS if name not in frame.columns]
@@ -137,6 +142,9 @@ def read_strokes(path: str | os.PathLike) -> pd.DataFrame:
             raise StrokeTableError(f"{path}: cannot be read as Parquet ({first_line(exc)}).") from exc
     elif suffix == ".csv":
         frame = _read_csv(path)
+        if len(frame) == 0:
+            raise StrokeTableError(f"{path}: has a header but no data rows; expected at least one stroke.")
+        return validate_strokes(frame, path, first_line=2)
     else:
         raise StrokeTableError(f"{path}: unknown file type '{suffix}'; expected .parquet or .csv.")
     return validate_strokes(frame, path)
@@ -220,6 +228,20 @@ def rally_codes(strokes: pd.DataFrame) -> np.ndarray:
 
 # --- helpers -------------------------------------------------------------------------
 
+class _Place(str):
+    """The input's name in messages, which also names a row: by file line, or by row from 0."""
+
+    first_line: int | None
+
+    def __new__(cls, name: str, first_line: int | None = None) -> _Place:
+        place = super().__new__(cls, name)
+        place.first_line = first_line
+        return place
+
+    def row(self, row: int) -> str:
+        return f"row {row}" if self.first_line is None else f"line {row + self.first_line}"
+
+
 def _read_csv(path: Path) -> pd.DataFrame:
     """Read a CSV with every field as text; typing happens in validation."""
     try:
@@ -246,7 +268,7 @@ def _extra_kind(series: pd.Series) -> str:
     return "number" if parsed[present].notna().all() else "text"
 
 
-def _coerce(series: pd.Series, name: str, kind: str, where: str) -> pd.Series:
+def _coerce(series: pd.Series, name: str, kind: str, where: _Place) -> pd.Series:
     """Give ``series`` in its canonical dtype, raising on the first value that does not fit."""
     if kind == "keep":
         return series
@@ -258,9 +280,11 @@ def _coerce(series: pd.Series, name: str, kind: str, where: str) -> pd.Series:
         if missing.any():
             row = int(np.flatnonzero(missing.to_numpy())[0])
             raise StrokeTableError(
-                f"{where}: column '{name}', row {row}: expected a non-empty identifier, got a missing value.")
+                f"{where}: column '{name}', {where.row(row)}: expected a non-empty identifier, got a missing value.")
         return text
-    if kind == "text":
+    if kind == "flag":
+        return _coerce_flag(series, name, where)
+    if kind in ("text", "optional_id"):
         return text.mask(missing)
     dtype = _CATEGORIES[kind]
     text = text.mask(missing)
@@ -273,14 +297,28 @@ def _coerce(series: pd.Series, name: str, kind: str, where: str) -> pd.Series:
         row = int(np.flatnonzero(bad.to_numpy())[0])
         got = series.iloc[row]
         raise StrokeTableError(
-            f"{where}: column '{name}', row {row}: expected one of {', '.join(dtype.categories)}, got {got!r}.")
+            f"{where}: column '{name}', {where.row(row)}: expected one of {', '.join(dtype.categories)}, got {got!r}.")
     return text.astype(object).astype(dtype)
 
 
-def _coerce_number(series: pd.Series, name: str, kind: str, where: str) -> pd.Series:
+def _coerce_flag(series: pd.Series, name: str, where: _Place) -> pd.Series:
+    """Give a yes/no column as booleans (missing → False), rejecting any other value."""
+    if pd.api.types.is_bool_dtype(series):
+        return series.fillna(False).astype(bool)
+    text = series.astype(_STRING).str.strip().str.lower().fillna("")
+    known = {"true": True, "1": True, "false": False, "0": False, "": False, "1.0": True, "0.0": False}
+    bad = ~text.isin(list(known))
+    if bad.any():
+        row = int(np.flatnonzero(bad.to_numpy())[0])
+        raise StrokeTableError(f"{where}: column '{name}', {where.row(row)}: expected true or false, "
+                               f"got {series.iloc[row]!r}.")
+    return text.map(known).astype(bool)
+
+
+def _coerce_number(series: pd.Series, name: str, kind: str, where: _Place) -> pd.Series:
     """Give a numeric column as float64 (int64 for ``stroke_index``), rejecting non-numbers."""
     if pd.api.types.is_bool_dtype(series):
-        raise StrokeTableError(f"{where}: column '{name}', row 0: expected a number, got a boolean column.")
+        raise StrokeTableError(f"{where}: column '{name}', {where.row(0)}: expected a number, got a boolean column.")
     if pd.api.types.is_numeric_dtype(series):
         values = series.astype(float)
     else:
@@ -291,7 +329,7 @@ def _coerce_number(series: pd.Series, name: str, kind: str, where: str) -> pd.Se
         if bad.any():
             row = int(np.flatnonzero(bad.to_numpy())[0])
             raise StrokeTableError(
-                f"{where}: column '{name}', row {row}: expected a number, got {series.iloc[row]!r}.")
+                f"{where}: column '{name}', {where.row(row)}: expected a number, got {series.iloc[row]!r}.")
     array = values.to_numpy(dtype=float)
     if kind == "integer":
         return pd.Series(array.astype(np.int64), index=series.index, name=name)
@@ -300,17 +338,17 @@ def _coerce_number(series: pd.Series, name: str, kind: str, where: str) -> pd.Se
         if bad.any():
             row = int(np.flatnonzero(bad)[0])
             raise StrokeTableError(
-                f"{where}: column '{name}', row {row}: expected a non-negative integer, got {series.iloc[row]!r}.")
+                f"{where}: column '{name}', {where.row(row)}: expected a non-negative integer, got {series.iloc[row]!r}.")
         return pd.Series(array.astype(np.int64), index=series.index, name=name)
     infinite = np.isinf(array)
     if infinite.any():
         row = int(np.flatnonzero(infinite)[0])
         raise StrokeTableError(
-            f"{where}: column '{name}', row {row}: expected a finite number or an empty value, got {array[row]}.")
+            f"{where}: column '{name}', {where.row(row)}: expected a finite number or an empty value, got {array[row]}.")
     return pd.Series(array, index=series.index, name=name)
 
 
-def _check_rows(table: pd.DataFrame, where: str) -> None:
+def _check_rows(table: pd.DataFrame, where: _Place) -> None:
     """Check the rules that involve several columns or rows."""
     limits = {"bounce_x": HALF_LENGTH + BOUNCE_TOLERANCE, "bounce_y": HALF_WIDTH + BOUNCE_TOLERANCE}
     for name, limit in limits.items():
@@ -319,7 +357,7 @@ def _check_rows(table: pd.DataFrame, where: str) -> None:
         if far.any():
             row = int(np.flatnonzero(far)[0])
             raise StrokeTableError(
-                f"{where}: column '{name}', row {row}: expected a bounce on the table "
+                f"{where}: column '{name}', {where.row(row)}: expected a bounce on the table "
                 f"(|{name}| ≤ {limit:.4g} m), got {values[row]:.4g}.")
     hitter = table["hitter"].to_numpy(dtype=object)
     receiver = table["receiver"].to_numpy(dtype=object)
@@ -327,24 +365,46 @@ def _check_rows(table: pd.DataFrame, where: str) -> None:
     if same.any():
         row = int(np.flatnonzero(same)[0])
         raise StrokeTableError(
-            f"{where}: column 'receiver', row {row}: expected a player other than the hitter, got {receiver[row]!r}.")
-    winner = table["rally_winner"].to_numpy(dtype=object)
-    stranger = (winner != hitter) & (winner != receiver)
+            f"{where}: column 'receiver', {where.row(row)}: expected a player other than the hitter, got {receiver[row]!r}.")
+    shown = table["rally_winner"].notna().to_numpy()
+    winner = table["rally_winner"].fillna("").to_numpy(dtype=object)
+    stranger = shown & (winner != hitter) & (winner != receiver)
     if stranger.any():
         row = int(np.flatnonzero(stranger)[0])
         raise StrokeTableError(
-            f"{where}: column 'rally_winner', row {row}: expected the hitter or the receiver, got {winner[row]!r}.")
-    rally = table.groupby(["match_id", "rally_id"], sort=False, observed=True)["rally_winner"]
+            f"{where}: column 'rally_winner', {where.row(row)}: expected the hitter or the receiver, got {winner[row]!r}.")
+    rally = table.assign(rally_winner=winner).groupby(["match_id", "rally_id"], sort=False,
+                                                      observed=True)["rally_winner"]
     changes = (rally.transform("nunique") > 1).to_numpy()
     if changes.any():
         row = int(np.flatnonzero(changes)[0])
         raise StrokeTableError(
-            f"{where}: column 'rally_winner', row {row}: expected one winner per rally, got several in "
+            f"{where}: column 'rally_winner', {where.row(row)}: expected one winner per rally, got several in "
             f"rally {table['rally_id'].iloc[row]!r} of match {table['match_id'].iloc[row]!r}.")
+    key = rally_codes(table)
+    index = table["stroke_index"].to_numpy(dtype=np.int64)
+    is_last = index == pd.Series(index).groupby(key).transform("max").to_numpy()
+    unknown = (table["outcome"] == "unknown").to_numpy()
+    early = unknown & ~is_last
+    if early.any():
+        row = int(np.flatnonzero(early)[0])
+        raise StrokeTableError(
+            f"{where}: column 'outcome', {where.row(row)}: expected 'unknown' only on a rally's last stroke, got it "
+            f"on stroke {index[row]} of rally {table['rally_id'].iloc[row]!r} of match {table['match_id'].iloc[row]!r}.")
+    claimed = np.zeros(key.max() + 1 if len(key) else 0, dtype=bool)
+    claimed[key[unknown]] = True
+    if "let" in table.columns:
+        claimed[key[table["let"].to_numpy(dtype=bool)]] = True
+    claimed = claimed[key] & shown
+    if claimed.any():
+        row = int(np.flatnonzero(claimed)[0])
+        raise StrokeTableError(
+            f"{where}: column 'rally_winner', {where.row(row)}: expected no winner in a let or a rally whose last "
+            f"outcome is unknown, got {winner[row]!r}.")
     duplicated = table.duplicated(["match_id", "rally_id", "stroke_index"])
     if duplicated.any():
         row = int(np.flatnonzero(duplicated.to_numpy())[0])
         raise StrokeTableError(
-            f"{where}: column 'stroke_index', row {row}: expected each stroke_index once per rally, "
+            f"{where}: column 'stroke_index', {where.row(row)}: expected each stroke_index once per rally, "
             f"got {table['stroke_index'].iloc[row]} again in rally {table['rally_id'].iloc[row]!r} "
             f"of match {table['match_id'].iloc[row]!r}.")

@@ -143,7 +143,11 @@ def test_sony_winners_match_an_independent_reading_of_the_last_events(sony, shar
         receiver_half = "bounce_p2" if hitter == "robot" else "bounce_p1"
         receiver = player if hitter == "robot" else "robot"
         expected[(player, f"{game}/{rally}")] = hitter if receiver_half in kinds[last + 1:] else receiver
-    got = strokes.groupby(["match_id", "rally_id"])["rally_winner"].first().to_dict()
+        serve = kinds[shots[0]:shots[1] if len(shots) > 1 else None]
+        served_to = "bounce_p2" if serve[0] == "shot_p1" else "bounce_p1"
+        if shots[0] == 0 and "net" in serve and served_to in serve[serve.index("net"):]:
+            expected[(player, f"{game}/{rally}")] = None  # a let: the serve touched the net and landed in
+    got = strokes.groupby(["match_id", "rally_id"])["rally_winner"].first(skipna=False).to_dict()
     assert got == expected
 
 
@@ -154,4 +158,4 @@ def test_sony_keeps_spin_and_reports_what_it_cannot_supply(sony):
     assert set(report.unavailable_features) == {"opp_distance", "opp_motion", "elbow_distance"}
     first = strokes.iloc[0]
     assert (first.spin_x, first.spin_y, first.spin_z) == pytest.approx((-76.13009986, 84.66006598, -213.75973523))
-    assert strokes.groupby(["match_id", "rally_id"])["rally_winner"].nunique().eq(1).all()
+    assert strokes.groupby(["match_id", "rally_id"])["rally_winner"].nunique(dropna=False).eq(1).all()

@@ -51,8 +51,15 @@ def test_outcomes_winners_hitters_and_serves_follow_the_track(tmp_path, camera_t
     both = strokes.merge(truth, on=["match_id", "rally_id", "stroke_index"], suffixes=("", "_true"))
     assert len(both) == len(truth)
     assert (both["hitter"] == both["hitter_true"]).all()
-    assert (both["outcome"] == both["outcome_true"]).mean() >= 0.95
-    assert (both["rally_winner"] == both["rally_winner_true"]).mean() >= 0.95
+    shown = (both["outcome"] != "unknown").to_numpy()
+    last = both.groupby("rally_id")["stroke_index"].transform("max").eq(both["stroke_index"]).to_numpy()
+    assert (both["outcome"] == both["outcome_true"])[shown].mean() >= 0.95
+    assert (both["rally_winner"] == both["rally_winner_true"])[both["rally_winner"].notna()].mean() >= 0.95
+    assert (~shown <= last).all()
+    # the generator stops some last flights at their bounce: the track shows no end, so the outcome is unknown
+    stops = both[~shown]
+    assert 0 < len(stops) < 0.5 * both["rally_id"].nunique()
+    assert both.loc[~shown, "rally_id"].map(both.groupby("rally_id")["rally_winner"].first()).isna().all()
     assert (both["serve"] == (both["stroke_index"] == 0)).mean() >= 0.95
 
 

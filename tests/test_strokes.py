@@ -25,7 +25,7 @@ def test_validation_gives_canonical_dtypes_and_column_order(hand_strokes):
 @pytest.mark.parametrize("column, value, expected", [
     ("hit_x", "abc", r"column 'hit_x', row 1: expected a number, got 'abc'"),
     ("vz", np.inf, r"column 'vz', row 1: expected a finite number"),
-    ("outcome", "let", r"column 'outcome', row 1: expected one of in, winner, net, out, got 'let'"),
+    ("outcome", "let", r"column 'outcome', row 1: expected one of in, winner, net, out, unknown, got 'let'"),
     ("stroke_index", -1, r"column 'stroke_index', row 1: expected a non-negative integer"),
     ("bounce_x", 3.0, r"column 'bounce_x', row 1: expected a bounce on the table"),
     ("bounce_y", -1.2, r"column 'bounce_y', row 1: expected a bounce on the table"),

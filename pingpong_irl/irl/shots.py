@@ -105,7 +105,8 @@ class StrokeShots:
         if trusted_launch:
             from ..ballistics import landing as fly_to_table
 
-            failed = (outcome >= OUTCOME_CODES["net"]) & np.isfinite(velocity).all(axis=1) & np.isfinite(hit).all(1)
+            failed = (np.isin(outcome, (OUTCOME_CODES["net"], OUTCOME_CODES["out"]))
+                      & np.isfinite(velocity).all(axis=1) & np.isfinite(hit).all(1))
             if failed.any():
                 down, _, _ = fly_to_table(hit[failed], velocity[failed], np.clip(
                     _topspin(velocity[failed], sign[failed, None] * np.stack([col["spin_x"], col["spin_y"]], -1)[
@@ -126,7 +127,7 @@ class StrokeShots:
 
     @property
     def failed(self) -> np.ndarray:
-        return self.outcome >= OUTCOME_CODES["net"]
+        return np.isin(self.outcome, (OUTCOME_CODES["net"], OUTCOME_CODES["out"]))
 
     def spin_per_speed(self, rows: np.ndarray) -> np.ndarray:
         """Give each stroke's topspin [rad/s] per m/s of speed (0 where spin is not recorded)."""

@@ -33,7 +33,7 @@ OUTCOME_RULE = (
     "an outcome event '<side>_<kind>' names the side that lost the rally; when that is the last stroke's "
     "hitter, the stroke failed ('net' for kind net, else 'out'); when it is the receiver, the last stroke is "
     "a 'winner', except that a receiver's own net/out becomes a failed stroke of the receiver (no technique "
-    "label, t_hit at the outcome's frame)")
+    "label, t_hit at the outcome's frame); a rally without an outcome event has an 'unknown' end, no winner")
 
 _STROKE = r"^(left|right)_(forehand|backhand)_([a-z]+)(?:\s+(\S+))?(?:\s+(\S+))?\s*$"
 _OUTCOME = rf"^(left|right)_({'|'.join(OUTCOME_KINDS)})\s*$"
@@ -111,11 +111,14 @@ def _strokes(events: pd.DataFrame, path: Path, fps: float, mapping, dropped: Cou
     seen_outcome = pd.Series(is_outcome).groupby(rally).cumsum().to_numpy() - is_outcome
     in_rally = (rally >= 0) & (seen_outcome == 0)
     ends = pd.Series(is_outcome & in_rally).groupby(rally).transform("any").to_numpy()
-    keep = in_rally & ends
+    keep = in_rally
+    unended = pd.Series(~ends[in_rally]).groupby(rally[in_rally]).first()
+    if unended.any():
+        notes.append(f"{path.name}: {int(unended.sum())} rallies without an outcome event have an unknown outcome "
+                     f"(no winner; won/lost unavailable)")
     used = keep & (is_stroke | is_outcome | is_bounce | is_crossing)
     dropped.add("event before the file's first serve", int((rally < 0).sum()))
     dropped.add("event after its rally's outcome, before the next serve", int(((rally >= 0) & ~in_rally).sum()))
-    dropped.add("event of a rally without an outcome event", int((in_rally & ~ends).sum()))
     dropped.add("event of another kind (empty_event, point, other …) within a rally", int((keep & ~used).sum()))
     events = events[used].assign(rally=rally[used]).reset_index(drop=True)
     is_stroke, is_outcome = events["stroke_side"].notna().to_numpy(), events["loser"].notna().to_numpy()
@@ -145,8 +148,9 @@ def _strokes(events: pd.DataFrame, path: Path, fps: float, mapping, dropped: Cou
     rally_loser = loser.reindex(rows["rally"]).to_numpy()
     last = np.r_[rows["rally"].to_numpy()[1:] != rows["rally"].to_numpy()[:-1], True]
     rally_kind = kind.reindex(rows["rally"]).to_numpy()
-    outcome = np.where(~last, "in", np.where(rally_loser == side, np.where(rally_kind == "net", "net", "out"),
-                                            "winner"))
+    ended = pd.notna(rally_loser)
+    outcome = np.where(~last, "in", np.where(~ended, "unknown", np.where(
+        rally_loser == side, np.where(rally_kind == "net", "net", "out"), "winner")))
     match = path.stem
     bx, by = _bounce_positions(mapping, bounce_frame)
     off = ~bounce_on_table(bx, by)
@@ -158,7 +162,7 @@ def _strokes(events: pd.DataFrame, path: Path, fps: float, mapping, dropped: Cou
         "hitter": match + "/" + side, "receiver": match + "/" + other, "t_hit": rows["frame"].to_numpy() / fps,
         "hit_x": np.nan, "hit_y": np.nan, "hit_z": np.nan, "vx": np.nan, "vy": np.nan, "vz": np.nan,
         "bounce_x": bx, "bounce_y": by, "t_bounce": bounce_frame / fps, "outcome": outcome,
-        "rally_winner": match + "/" + np.where(rally_loser == "left", "right", "left"),
+        "rally_winner": np.where(ended, match + "/" + np.where(rally_loser == "left", "right", "left"), None),
         "technique": (rows["hand"] + " " + rows["technique"]).to_numpy(), "lean": rows["lean"].to_numpy(),
         "feet": rows["feet"].to_numpy(), "frame": rows["frame"].to_numpy(),
     })

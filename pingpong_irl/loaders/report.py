@@ -18,6 +18,7 @@ import pandas as pd
 from ..errors import LoaderError, StrokeTableError
 from ..features import compute_features
 from ..strokes import credit_forced_errors, rally_codes, validate_strokes
+from .scores import game_scores, score_summary, score_text
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,17 @@ class LoadReport:
     """Rules and assumptions the loader applied (how winners were derived, frame rate …)."""
     settings: Mapping[str, Any] = field(default_factory=dict)
     """The loader's parameters as used."""
+    unknown_outcomes: int = 0
+    """Rallies whose end the source does not show: no winner, ``won``/``lost`` unavailable."""
+    lets: int = 0
+    """Rallies that are lets (replayed, not points): kept, marked, no winner."""
+    games: tuple[Mapping[str, Any], ...] = ()
+    """Per game (where the source has games): the score rebuilt from rally winners and whether it can be final
+    (see :func:`~pingpong_irl.loaders.scores.game_scores`)."""
+    duplicates: tuple[str, ...] = ()
+    """Matches read twice (from several files) and the copy kept."""
+    aliases: Mapping[str, str] = field(default_factory=dict)
+    """Player names replaced, old → new (the source's own and the user's)."""
 
     def __post_init__(self) -> None:
         for name in ("rows_read", "strokes", "rallies"):
@@ -60,6 +72,14 @@ class LoadReport:
         object.__setattr__(self, "notes", tuple(self.notes))
         object.__setattr__(self, "unavailable_features", dict(self.unavailable_features))
         object.__setattr__(self, "settings", dict(self.settings))
+        object.__setattr__(self, "games", tuple(dict(g) for g in self.games))
+        object.__setattr__(self, "duplicates", tuple(self.duplicates))
+        object.__setattr__(self, "aliases", dict(self.aliases))
+
+    @property
+    def impossible_games(self) -> tuple[Mapping[str, Any], ...]:
+        """The games whose rebuilt score no complete game ends with."""
+        return tuple(g for g in self.games if g["status"] == "impossible")
 
     @property
     def dropped_total(self) -> int:
@@ -73,6 +93,9 @@ class LoadReport:
             "strokes": self.strokes, "rallies": self.rallies, "dropped": dict(self.dropped),
             "flagged": dict(self.flagged), "unavailable_features": dict(self.unavailable_features),
             "notes": list(self.notes), "settings": dict(self.settings),
+            "unknown_outcomes": self.unknown_outcomes, "lets": self.lets,
+            "games": [dict(g) for g in self.games], "impossible_games": [dict(g) for g in self.impossible_games],
+            "duplicates": list(self.duplicates), "aliases": dict(self.aliases),
         }
 
     def summary(self) -> str:
@@ -82,6 +105,17 @@ class LoadReport:
         lines += [f"  dropped {count}: {reason}" for reason, count in self.dropped.items()]
         lines += [f"  flagged {count}: {reason}" for reason, count in self.flagged.items()]
         lines += [f"  unavailable: {name} ({why})" for name, why in self.unavailable_features.items()]
+        if self.unknown_outcomes:
+            lines.append(f"  unknown outcome: {self.unknown_outcomes} rallies (no winner; won/lost unavailable)")
+        if self.lets:
+            lines.append(f"  lets: {self.lets} rallies (replayed, not points; kept, no winner)")
+        if self.games:
+            final = sum(g["status"] == "final" for g in self.games)
+            lines.append(f"  games: {final} of {len(self.games)} end with a final score")
+            lines += [f"  {g['status']} game: {g['match_id']} game {g['game']} {score_text(g)} ({g['why']})"
+                      for g in self.games if g["status"] != "final"]
+        lines += [f"  duplicate: {line}" for line in self.duplicates]
+        lines += [f"  alias: {old} -> {new}" for old, new in self.aliases.items()]
         return "\n".join(lines)
 
 
@@ -101,10 +135,16 @@ class Counter(dict):
             self[reason] = self.get(reason, 0) + count
 
 
+OUTCOME_RULE = ("outcomes only where the source shows them: a rally whose end it does not show has an 'unknown' "
+                "last outcome and no winner (won/lost unavailable), never a guessed 'winner'; a let is kept, "
+                "marked and has no winner")
+
+
 def finish(frame: pd.DataFrame, *, source: str, files: Sequence[str], rows_read: int,
            dropped: Mapping[str, int], flagged: Mapping[str, int] = {}, notes: Sequence[str] = (),
-           settings: Mapping[str, Any] | None = None) -> LoadResult:
-    """Validate a loader's stroke frame, find its unavailable features and build the result.
+           settings: Mapping[str, Any] | None = None, duplicates: Sequence[str] = (),
+           aliases: Mapping[str, str] | None = None) -> LoadResult:
+    """Validate a loader's stroke frame, find its unavailable features, rebuild game scores and build the result.
 
     Strokes are sorted by match, rally and stroke index (rallies in order of first
     appearance); the ``source`` column is set to the loader's name.
@@ -131,8 +171,18 @@ def finish(frame: pd.DataFrame, *, source: str, files: Sequence[str], rows_read:
         raise LoaderError(f"{str(exc).rstrip('.')} (in the strokes the {source} loader built).") from exc
     features = compute_features(strokes, validate=False)
     rallies = int(strokes.groupby(["match_id", "rally_id"], sort=False, observed=True).ngroups)
+    unknown = int((strokes["outcome"] == "unknown").sum())
+    lets = int(strokes.loc[strokes["let"], ["match_id", "rally_id"]].drop_duplicates().shape[0]) \
+        if "let" in strokes.columns else 0
+    games = game_scores(strokes)
+    notes = [OUTCOME_RULE, *notes, *features.notes]
+    if unknown:
+        notes.append(f"{unknown} of {rallies} rallies have an unknown outcome")
+    if games:
+        notes.append(score_summary(games))
     report = LoadReport(source=source, files=tuple(files), rows_read=int(rows_read), strokes=len(strokes),
                         rallies=rallies, dropped=dict(dropped), flagged=dict(flagged),
-                        unavailable_features=features.unavailable, notes=tuple(notes),
-                        settings=dict(settings or {}))
+                        unavailable_features=features.unavailable, notes=tuple(dict.fromkeys(notes)),
+                        settings=dict(settings or {}), unknown_outcomes=unknown, lets=lets, games=tuple(games),
+                        duplicates=tuple(duplicates), aliases=dict(aliases or {}))
     return LoadResult(strokes, report)

@@ -30,7 +30,9 @@ DEFAULT_ROBOT_ID = "robot"
 WINNER_RULE = (
     "rally ends derived from the events after each rally's last shot (by player X to receiver Y): "
     "a bounce on Y's half → the shot is a 'winner' and X wins (Y did not return it); otherwise a "
-    "net event → 'net', else 'out' (the ball never reached Y's half), and Y wins")
+    "net event → 'net', else 'out' (the source records every table bounce; none followed, so the ball never "
+    "reached Y's half), and Y wins; a serve that touched the net and landed on Y's half is a let (replayed, "
+    "not a point: kept, marked, no winner)")
 
 _FLOAT = r"[-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|nan)"
 _VECTOR = rf"^\s*\[\s*({_FLOAT})[\s,]+({_FLOAT})[\s,]+({_FLOAT})\s*,?\s*\]\s*$"
@@ -144,7 +146,12 @@ def _strokes(events: pd.DataFrame, robot_id: str, path, dropped: Counter, flagge
     receiver = np.where(hitter_side == 1, human, robot_id)
     rally_last = pd.Series(np.arange(len(shots))).groupby(shot_rally).transform("max").to_numpy()
     winner_is_hitter = outcome[rally_last] == "winner"
-    rally_winner = np.where(winner_is_hitter, hitter[rally_last], receiver[rally_last])
+    rally_winner = np.where(winner_is_hitter, hitter[rally_last], receiver[rally_last]).astype(object)
+    serve = (index_in_rally == 0) & ~starts_late
+    let_rally = np.zeros(int(shot_rally.max()) + 1 if len(shot_rally) else 0, dtype=bool)
+    let_rally[shot_rally[serve & net_cord & landed]] = True
+    let = let_rally[shot_rally]
+    rally_winner[let] = None
 
     take = np.where(landed, bounce_row, 0)
     bx = np.where(landed, events["px"].to_numpy()[take], np.nan)
@@ -160,9 +167,9 @@ def _strokes(events: pd.DataFrame, robot_id: str, path, dropped: Counter, flagge
         "hit_x": shots["px"].to_numpy(), "hit_y": shots["py"].to_numpy(), "hit_z": shots["pz"].to_numpy(),
         "vx": shots["vx"].to_numpy(), "vy": shots["vy"].to_numpy(), "vz": shots["vz"].to_numpy(),
         "bounce_x": bx, "bounce_y": by, "t_bounce": tb, "outcome": outcome,
-        "rally_winner": rally_winner.astype(str),
+        "rally_winner": rally_winner,
         "spin_x": shots["wx"].to_numpy(), "spin_y": shots["wy"].to_numpy(), "spin_z": shots["wz"].to_numpy(),
-        "game": shots["game"].to_numpy(), "net_cord": net_cord,
+        "game": shots["game"].to_numpy(), "net_cord": net_cord, "let": let,
     })
 
 

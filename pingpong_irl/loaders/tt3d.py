@@ -38,10 +38,15 @@ DEFAULT_PLAYERS = ("player_xneg", "player_xpos")
 COLUMNS = ("Timestamp", "X", "Y", "Z")
 MAX_BALL_SPEED = 40.0
 """Fastest plausible ball [m/s] (the fastest recorded smashes are about 30 m/s); faster is a fit error."""
+FELL_BELOW_M = 0.4
+"""How far below the playing surface [m] (which is 0.76 m above the floor) a last ball must be tracked for the
+track to show the rally's end: a ball that low has gone by; in the TT3D files returned balls are struck up to
+0.37 m past the end line, as far as the unreturned last balls are tracked, so how far a ball got shows nothing."""
 RALLY_END_RULE = (
-    "rally ends derived from the track: a last ball that bounced on the receiver's half is a 'winner' "
-    "(the track shows no return), one that reached the net's plane below its top, turned back there or "
-    "never passed it is 'net', any other is 'out'")
+    "outcomes only where the track shows them: a last ball that reached the net's plane below its top, turned "
+    f"back there or never passed it is 'net'; one tracked until it fell more than {FELL_BELOW_M:g} m below the "
+    "surface is a 'winner' when it bounced on the receiver's half (no return) and 'out' when it did not; a track "
+    "that stops before that has an 'unknown' outcome: its rally has no winner, and its won/lost are unavailable")
 
 
 def load_tt3d(paths: str | os.PathLike | list, *, gap_s: float = DEFAULT_GAP_S,
@@ -210,6 +215,17 @@ def _resample(samples: pd.DataFrame, rate_hz: float, pause_s: float) -> pd.DataF
     return pd.concat(parts, ignore_index=True)
 
 
+def _fell(events: pd.DataFrame, codes: np.ndarray, last: np.ndarray, samples: pd.DataFrame) -> np.ndarray:
+    """Tell, per detected hit, whether its rally's track after it reaches :data:`FELL_BELOW_M` below the surface."""
+    rally = rally_codes(samples)
+    t_last = np.full(int(max(rally.max(), codes.max())) + 1, np.inf)
+    t_last[codes[last]] = events["t_hit"].to_numpy()[last]
+    after = samples["t"].to_numpy() > t_last[rally]
+    low = np.zeros_like(t_last, dtype=bool)
+    low[rally[after & (samples["z"].to_numpy() < -FELL_BELOW_M)]] = True
+    return low[codes]
+
+
 def _strokes(events: pd.DataFrame, keys, samples: pd.DataFrame, players, notes: list[str]) -> pd.DataFrame:
     """Turn detected hits into stroke-table rows with hitters, outcomes and winners."""
     if events.empty:
@@ -223,16 +239,23 @@ def _strokes(events: pd.DataFrame, keys, samples: pd.DataFrame, players, notes: 
     last = np.r_[codes[1:] != codes[:-1], True]
     landed = events["bounce_x"].notna().to_numpy()
     at_net = events["ended_at_net"].to_numpy() | events["met_net"].to_numpy() | (events["reach"].to_numpy() < 0.1)
-    outcome = np.where(~last, "in", np.where(landed, "winner", np.where(at_net, "net", "out")))
+    passed = _fell(events, codes, last, samples)
+    outcome = np.where(~last, "in", np.where(at_net & ~landed, "net", np.where(
+        ~passed, "unknown", np.where(landed, "winner", "out"))))
     cut = int(events["cut_short"].to_numpy()[last].sum())
     if cut:
-        notes.append(f"{cut} rallies end with a return too short to measure: their last measured stroke "
-                     f"is scored as unreturned")
+        notes.append(f"{cut} rallies end with a return too short to measure: the track shows a return but "
+                     f"not how the rally ended, so their last measured stroke is 'unknown'")
     unlanded = int((~last & ~landed).sum())
     if unlanded:
         notes.append(f"{unlanded} strokes were returned without a detected bounce on the receiver's half")
     final = pd.Series(np.arange(len(codes))).groupby(codes).transform("max").to_numpy()
-    winner = np.where(outcome[final] == "winner", hitter[final], receiver[final])
+    winner = np.where(outcome[final] == "winner", hitter[final],
+                      np.where(outcome[final] == "unknown", None, receiver[final]))
+    unknown = int((outcome == "unknown").sum())
+    if unknown:
+        notes.append(f"{unknown} of {int(last.sum())} rallies have an unknown outcome: their track stops before "
+                     f"the rally ends")
     sample = np.minimum(events["sample"].to_numpy() + (~events["serve"].to_numpy()), len(samples) - 1)
     return pd.DataFrame({
         "match_id": match.astype(str), "rally_id": rally.astype(str),
