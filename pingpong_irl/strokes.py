@@ -338,13 +338,15 @@ def _coerce_number(series: pd.Series, name: str, kind: str, where: _Place) -> pd
         if bad.any():
             row = int(np.flatnonzero(bad)[0])
             raise StrokeTableError(
-                f"{where}: column '{name}', {where.row(row)}: expected a non-negative integer, got {series.iloc[row]!r}.")
+                f"{where}: column '{name}', {where.row(row)}: expected a non-negative integer, "
+                f"got {series.iloc[row]!r}.")
         return pd.Series(array.astype(np.int64), index=series.index, name=name)
     infinite = np.isinf(array)
     if infinite.any():
         row = int(np.flatnonzero(infinite)[0])
         raise StrokeTableError(
-            f"{where}: column '{name}', {where.row(row)}: expected a finite number or an empty value, got {array[row]}.")
+            f"{where}: column '{name}', {where.row(row)}: expected a finite number or an empty value, "
+            f"got {array[row]}.")
     return pd.Series(array, index=series.index, name=name)
 
 
@@ -365,14 +367,16 @@ def _check_rows(table: pd.DataFrame, where: _Place) -> None:
     if same.any():
         row = int(np.flatnonzero(same)[0])
         raise StrokeTableError(
-            f"{where}: column 'receiver', {where.row(row)}: expected a player other than the hitter, got {receiver[row]!r}.")
+            f"{where}: column 'receiver', {where.row(row)}: expected a player other than the hitter, "
+            f"got {receiver[row]!r}.")
     shown = table["rally_winner"].notna().to_numpy()
     winner = table["rally_winner"].fillna("").to_numpy(dtype=object)
     stranger = shown & (winner != hitter) & (winner != receiver)
     if stranger.any():
         row = int(np.flatnonzero(stranger)[0])
         raise StrokeTableError(
-            f"{where}: column 'rally_winner', {where.row(row)}: expected the hitter or the receiver, got {winner[row]!r}.")
+            f"{where}: column 'rally_winner', {where.row(row)}: expected the hitter or the receiver, "
+            f"got {winner[row]!r}.")
     rally = table.assign(rally_winner=winner).groupby(["match_id", "rally_id"], sort=False,
                                                       observed=True)["rally_winner"]
     changes = (rally.transform("nunique") > 1).to_numpy()
@@ -390,7 +394,8 @@ def _check_rows(table: pd.DataFrame, where: _Place) -> None:
         row = int(np.flatnonzero(early)[0])
         raise StrokeTableError(
             f"{where}: column 'outcome', {where.row(row)}: expected 'unknown' only on a rally's last stroke, got it "
-            f"on stroke {index[row]} of rally {table['rally_id'].iloc[row]!r} of match {table['match_id'].iloc[row]!r}.")
+            f"on stroke {index[row]} of rally {table['rally_id'].iloc[row]!r} of match "
+            f"{table['match_id'].iloc[row]!r}.")
     claimed = np.zeros(key.max() + 1 if len(key) else 0, dtype=bool)
     claimed[key[unknown]] = True
     if "let" in table.columns:

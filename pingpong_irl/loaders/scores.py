@@ -45,7 +45,8 @@ def game_scores(strokes: pd.DataFrame) -> list[dict[str, Any]]:
                           "game": rallies["game"].astype(str).to_numpy(), "let": let,
                           "winner": rallies["rally_winner"].astype(object).where(rallies["rally_winner"].notna(),
                                                                                  None).to_numpy(),
-                          "a": rallies["hitter"].astype(str).to_numpy(), "b": rallies["receiver"].astype(str).to_numpy()})
+                          "a": rallies["hitter"].astype(str).to_numpy(),
+                          "b": rallies["receiver"].astype(str).to_numpy()})
     out = []
     last_game = frame.groupby("match_id", sort=False)["game"].last()
     for (match, game), part in frame.groupby(["match_id", "game"], sort=False):  # a loop over games, not strokes
