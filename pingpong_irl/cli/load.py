@@ -27,14 +27,19 @@ def add(commands) -> None:
                      help="lyon and openttgames: video frames per second (default 25 for lyon, 120 for openttgames)")
     sub.add_argument("--gap", type=positive_float, default=None, metavar="S",
                      help="tt3d: longest pause between flights of one rally (default 0.6 s)")
+    sub.add_argument("--player-alias", action="append", default=[], metavar="OLD=NEW",
+                     help="rename player OLD to NEW (one person under two names); repeat for several")
     common(sub)
     sub.set_defaults(run=run, parser=sub)
 
 
 def run(args: argparse.Namespace) -> int:
     """Load ``args.paths`` as ``args.format`` and write the strokes (and, with ``--report``, the load report)."""
+    from ..errors import LoaderError
     from ..fileio import check_output_path, write_json
     from ..loaders import load
+    from ..loaders.identity import parse_aliases
+    from ..loaders.report import with_aliases
     from ..strokes import write_strokes
 
     if args.frame_rate is not None and args.format not in FRAME_RATE_FORMATS:
@@ -43,6 +48,10 @@ def run(args: argparse.Namespace) -> int:
         args.parser.error(f"--gap applies to tt3d, not {args.format}")
     if Path(args.out).suffix.lower() not in (".parquet", ".pq", ".csv"):
         args.parser.error(f"--out {args.out}: expected a .parquet or .csv file name")
+    try:
+        aliases = parse_aliases(args.player_alias, "--player-alias")
+    except LoaderError as exc:
+        args.parser.error(str(exc).rstrip("."))
     inputs = list(args.paths)
     check_output_path(args.out, force=args.force, inputs=inputs)
     if args.report:
@@ -51,6 +60,8 @@ def run(args: argparse.Namespace) -> int:
     if args.gap is not None:
         options["gap_s"] = args.gap
     strokes, report = load(args.format, inputs, **options)
+    if aliases:
+        strokes, report = with_aliases((strokes, report), aliases, "--player-alias")
     write_strokes(strokes, args.out, force=args.force, metadata={"load_report": report.to_dict()}, inputs=inputs)
     if args.report:
         write_json(report.to_dict(), args.report, force=args.force, inputs=inputs)

@@ -9,6 +9,7 @@ the command line uses. The ``fetch_*`` helpers download the public datasets into
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 
 from ..errors import LoaderError
 from .ball_track import TrackSettings, find_events
@@ -22,10 +23,11 @@ from .fetch import (
     fetch_tt3d,
     get_data_home,
 )
+from .identity import parse_aliases
 from .lyon import load_lyon
 from .openttgames import load_openttgames
 from .palsim import load_palsim
-from .report import LoadReport, LoadResult
+from .report import LoadReport, LoadResult, with_aliases
 from .sony_ace import load_sony_ace
 from .tt3d import load_tt3d, read_tracks
 
@@ -35,15 +37,19 @@ LOADERS = {"sony-ace": load_sony_ace, "lyon": load_lyon, "tt3d": load_tt3d, "pal
 FORMATS = tuple(LOADERS)
 
 
-def load(format: str, paths: str | os.PathLike | list, **options) -> LoadResult:
+def load(format: str, paths: str | os.PathLike | list, *, player_aliases: Mapping[str, str] | None = None,
+         **options) -> LoadResult:
     """Give the strokes and load report of ``paths`` read as ``format`` (see :data:`FORMATS`).
 
-    ``options`` go to the format's loader (``frame_rate`` for lyon and openttgames,
-    ``gap_s`` for tt3d, …).
+    ``player_aliases`` (old name → new name) renames players the user knows to be one
+    person; ``options`` go to the format's loader (``frame_rate`` for lyon and
+    openttgames, ``gap_s`` for tt3d, …).
     """
     if format not in LOADERS:
         raise LoaderError(f"format '{format}': unknown; expected one of {', '.join(FORMATS)}.")
-    return LOADERS[format](paths, **options)
+    result = LOADERS[format](paths, **options)
+    aliases = parse_aliases(player_aliases, "player_aliases")
+    return with_aliases(result, aliases) if aliases else result
 
 
 __all__ = ["FORMATS", "LOADERS", "LoadReport", "LoadResult", "TrackSettings", "dataset_files", "fetch_dataset",

@@ -10,7 +10,7 @@ documented features the source cannot supply (from :func:`~pingpong_irl.compute_
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, NamedTuple
 
 import pandas as pd
@@ -18,6 +18,7 @@ import pandas as pd
 from ..errors import LoaderError, StrokeTableError
 from ..features import compute_features
 from ..strokes import credit_forced_errors, rally_codes, validate_strokes
+from .identity import drop_repeated_matches, rename_players, spelling_aliases
 from .scores import game_scores, score_summary, score_text
 
 
@@ -153,6 +154,16 @@ def finish(frame: pd.DataFrame, *, source: str, files: Sequence[str], rows_read:
     if len(frame) == 0:
         why = f" (every record was dropped, most as: {max(dropped, key=dropped.get)})" if dropped else ""
         raise LoaderError(f"{where}: holds no strokes{why}; expected at least one {source} stroke.")
+    frame, repeats, left_out = drop_repeated_matches(frame)
+    dropped = Counter(dropped)
+    dropped.add("stroke of a match read twice (the copy with more values is kept)", left_out)
+    renames, maybe = spelling_aliases(frame)
+    frame = rename_players(frame, renames, where)
+    renames.update(aliases or {})
+    frame = rename_players(frame, aliases or {}, where)
+    notes = [*notes, *[f"player {old!r} spelt {new!r} elsewhere in the source: merged as {new!r}"
+                       for old, new in renames.items() if old not in (aliases or {})], *maybe,
+             *[f"player {old!r} renamed {new!r} (alias given)" for old, new in (aliases or {}).items()]]
     frame = frame.copy()
     frame["source"] = source
     order = pd.DataFrame({
@@ -184,5 +195,29 @@ def finish(frame: pd.DataFrame, *, source: str, files: Sequence[str], rows_read:
                         rallies=rallies, dropped=dict(dropped), flagged=dict(flagged),
                         unavailable_features=features.unavailable, notes=tuple(dict.fromkeys(notes)),
                         settings=dict(settings or {}), unknown_outcomes=unknown, lets=lets, games=tuple(games),
-                        duplicates=tuple(duplicates), aliases=dict(aliases or {}))
+                        duplicates=(*duplicates, *repeats), aliases=renames)
     return LoadResult(strokes, report)
+
+
+def with_aliases(result: LoadResult, aliases: Mapping[str, str], flag: str = "player_aliases") -> LoadResult:
+    """Give a load's result with players renamed (old → new) in its strokes and report.
+
+    Names the strokes do not hold are an error (``flag`` names the option in the message):
+    a mistyped alias would otherwise do nothing.
+    """
+    strokes, report = result
+    where = describe_files(report.files)
+    present = set(strokes["hitter"].astype(str)) | set(strokes["receiver"].astype(str))
+    unknown = [old for old in aliases if old not in present]
+    if unknown:
+        raise LoaderError(f"{where}: {flag} {unknown[0]}: no such player; expected one of "
+                          f"{', '.join(sorted(present))}.")
+    renamed = validate_strokes(rename_players(strokes, aliases, where), where)
+    notes = (*report.notes, *[f"player {old!r} renamed {new!r} (alias given)" for old, new in aliases.items()])
+    games = tuple(game_scores(renamed))
+    return LoadResult(renamed, replace(report, notes=notes, aliases={**report.aliases, **aliases}, games=games))
+
+
+def describe_files(files: Sequence[str]) -> str:
+    """Name a load's input files in one message."""
+    return files[0] if len(files) == 1 else f"{files[0]} (and {len(files) - 1} more files)"
