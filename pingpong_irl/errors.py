@@ -7,7 +7,18 @@ from __future__ import annotations
 
 
 class PingPongIRLError(Exception):
-    """Base class of every error this package raises on purpose."""
+    """Base class of every error this package raises on purpose.
+
+    ``cli`` is the same sentence for the command line, naming its flags where the message
+    names API arguments (``--force`` for ``force=True``); without it the message serves both.
+    """
+
+    exit_code = 1
+    """The command line's exit code for this error: 1, bad data (usage errors say 2)."""
+
+    def __init__(self, message: str = "", *, cli: str | None = None) -> None:
+        super().__init__(message)
+        self.cli_message = cli if cli is not None else message
 
 
 class StrokeTableError(PingPongIRLError, ValueError):
@@ -35,7 +46,13 @@ class ReportError(PingPongIRLError, ValueError):
 
 
 class OutputError(PingPongIRLError, OSError):
-    """An output path cannot be written (exists without --force, or is an input)."""
+    """An output path cannot be written (exists without --force, is an input, or its folder is missing)."""
+
+
+class OutputExistsError(OutputError):
+    """An output exists and replacing it was not asked for: a usage error (exit 2 on the command line)."""
+
+    exit_code = 2
 
 
 class ParameterError(PingPongIRLError, ValueError):

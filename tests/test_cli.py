@@ -45,8 +45,9 @@ def test_a_csv_without_bounce_x_exits_1_naming_it_and_writes_nothing(tmp_path, h
 def test_an_existing_output_needs_force(tmp_path, strokes_csv, capsys):
     out = tmp_path / "features.parquet"
     assert main(["features", str(strokes_csv), "--out", str(out)]) == 0
-    assert main(["features", str(strokes_csv), "--out", str(out)]) == 1
-    assert "--force" in capsys.readouterr().err
+    assert main(["features", str(strokes_csv), "--out", str(out)]) == 2  # a usage error, not bad data
+    err = capsys.readouterr().err
+    assert "use --force to replace it" in err and "force=True" not in err
     assert main(["features", str(strokes_csv), "--out", str(out), "--force"]) == 0
 
 

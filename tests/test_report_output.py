@@ -40,8 +40,9 @@ def test_files_the_report_did_not_write_are_left_alone(tmp_path):
 
 def test_a_file_in_the_way_needs_force(tmp_path):
     (tmp_path / "index.html").write_text("someone else's page")
-    with pytest.raises(OutputError, match="--force"):
+    with pytest.raises(OutputError, match="pass force=True to replace it") as caught:
         write_folder(tmp_path, {"index.html": b"1"})
+    assert "use --force, or choose another --out folder," in caught.value.cli_message  # the command line's words
     assert (tmp_path / "index.html").read_text() == "someone else's page"
     write_folder(tmp_path, {"index.html": b"1"}, force=True)
     assert (tmp_path / "index.html").read_bytes() == b"1"
@@ -50,9 +51,10 @@ def test_a_file_in_the_way_needs_force(tmp_path):
 def test_an_out_path_that_is_a_file_is_refused(tmp_path):
     taken = tmp_path / "report"
     taken.write_text("a file")
-    with pytest.raises(OutputError, match="--out path is a file"):
+    with pytest.raises(OutputError, match="the output folder is a file") as caught:
         write_folder(taken, {"index.html": b"1"})
-    with pytest.raises(OutputError, match="--out path is a file"):
+    assert "the --out path is a file" in caught.value.cli_message
+    with pytest.raises(OutputError, match="the output folder is a file"):
         check_folder(taken)
     assert taken.read_text() == "a file"
 

@@ -44,8 +44,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PingPongIRLError as exc:
         if args.debug:
             raise
-        print(f"pingpong-irl: error: {exc}", file=sys.stderr)
-        return EXIT_DATA
+        print(f"pingpong-irl: error: {exc.cli_message}", file=sys.stderr)
+        return EXIT_USAGE if exc.exit_code == EXIT_USAGE else EXIT_DATA
     except OSError as exc:
         if args.debug:
             raise

@@ -33,6 +33,9 @@ from .weights import reported_weights
 UNPLAYED_CELL_STD = float(np.sqrt(1 / 9 * 8 / 9))
 """Std given to a table cell no fitted stroke landed in (a cell landed in one time in nine)."""
 
+NO_BASELINE = "baseline: no usable baseline strokes; {} needs strokes of players other than the experts."
+"""The error when the players setting has no baseline; ``{}`` is the setting as the caller gave it."""
+
 
 class IRLEstimator(BaseEstimator):
     """Base of the estimators: the fit flow, scoring, results (see the module docstring)."""

@@ -33,7 +33,7 @@ from sklearn.neighbors import NearestNeighbors
 
 from ..errors import FitError, FitWarning
 from ..parameters import check_parameters
-from .base import IRLEstimator, warn_if_indistinguishable
+from .base import NO_BASELINE, IRLEstimator, warn_if_indistinguishable
 from .data import StrokeData, as_window_matrix
 from .margins import (
     GameProblem,
@@ -141,8 +141,8 @@ class MaxMarginGameIRL(IRLEstimator):
                                   float(self.discount), names)
             return problem, scale, {**info, "n_rallies": int(len(np.unique(problem.groups)))}
         if len(data.baseline_rows) == 0:
-            raise FitError("baseline: no usable baseline strokes; --alternatives players needs strokes of players "
-                           "other than the experts.")
+            raise FitError(NO_BASELINE.format("alternatives='players'"),
+                           cli=NO_BASELINE.format("--alternatives players"))
         rows = np.concatenate([data.expert_rows, data.baseline_rows])
         scale, keep = self._scale_and_select(data.values[rows], data.names, centred=False)
         returns, pair_rally, pair_hitter = rally_returns(data, float(self.discount))
@@ -279,8 +279,8 @@ class MaxMarginStateIRL(IRLEstimator):
             chosen, alternatives, valid = _expectations(scale, sets)
             return stroke_pairs(chosen, alternatives, valid, data.rally[sets.rows], names), scale, info
         if len(data.baseline_rows) == 0:
-            raise FitError("baseline: no usable baseline strokes; --alternatives players needs strokes of players "
-                           "other than the experts.")
+            raise FitError(NO_BASELINE.format("alternatives='players'"),
+                           cli=NO_BASELINE.format("--alternatives players"))
         self._check_neighbours(len(data.baseline_rows))
         rows = np.concatenate([data.expert_rows, data.baseline_rows])
         scale, keep = self._scale_and_select(data.windows[rows], data.names)

@@ -37,7 +37,7 @@ from ..errors import FitError, FitWarning
 from ..features import compute_features
 from ..parameters import check_parameters
 from ..strokes import validate_strokes
-from .base import IRLEstimator, warn_if_indistinguishable
+from .base import NO_BASELINE, IRLEstimator, warn_if_indistinguishable
 from .data import StrokeData, as_window_matrix, player_list
 from .problems import ChoiceProblem, PlayersProblem
 from .sampler import ShotSampler, fit_choice_sets
@@ -184,8 +184,8 @@ class RelativeEntropyIRL(IRLEstimator):
             scale, keep = self._scale_and_select(data.windows[rows], data.names)
             windows = select_columns(data.windows, keep)
             if len(data.baseline_rows) == 0:
-                raise FitError("baseline: no usable baseline strokes; --alternatives players needs strokes of "
-                               "players other than the experts.")
+                raise FitError(NO_BASELINE.format("alternatives='players'"),
+                               cli=NO_BASELINE.format("--alternatives players"))
             problem = PlayersProblem(scale.transform(windows[data.expert_rows]),
                                      scale.transform(windows[data.baseline_rows]),
                                      _importance(None, len(data.baseline_rows)), data.rally[data.expert_rows],
