@@ -55,6 +55,10 @@ class OutputExistsError(OutputError):
     exit_code = 2
 
 
+class ResultFormatError(PingPongIRLError, ValueError):
+    """A results file was written by another version of the package, in a format this one does not read."""
+
+
 class ParameterError(PingPongIRLError, ValueError):
     """An estimator or study was given a parameter value outside what it accepts."""
 

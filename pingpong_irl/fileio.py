@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import OutputError, OutputExistsError
+from .errors import OutputError, OutputExistsError, ResultFormatError
 
 
 def check_output_path(path: str | os.PathLike, *, force: bool = False,
@@ -68,6 +68,33 @@ def write_json(obj: Any, path: str | os.PathLike, *, force: bool = False,
     with atomic_output(path, force=force, inputs=inputs) as tmp:
         tmp.write_text(text + "\n", encoding="utf-8")
     return Path(path)
+
+
+RESULT_FORMAT = 1
+"""Version of the layout of the commands' JSON results; a reader refuses results of another format."""
+
+
+def stamped(payload: dict[str, Any]) -> dict[str, Any]:
+    """Give a command's JSON result with ``written_by``: the package, its version and :data:`RESULT_FORMAT`."""
+    from ._version import __version__
+
+    return {"written_by": {"package": "pingpong-irl", "version": __version__, "result_format": RESULT_FORMAT},
+            **payload}
+
+
+def check_stamp(result: Any, where: str) -> None:
+    """Refuse a JSON result stamped by another result format (``where`` names the file in the message).
+
+    Results without a stamp (written by hand, or by another program) are left to the reader's own checks.
+    """
+    if not isinstance(result, dict) or "written_by" not in result:
+        return
+    stamp = result["written_by"]
+    found = stamp.get("result_format") if isinstance(stamp, dict) else None
+    if found != RESULT_FORMAT:
+        version = stamp.get("version", "an unknown version") if isinstance(stamp, dict) else "an unknown version"
+        raise ResultFormatError(f"{where}: written by pingpong-irl {version} in result format {found!r}; expected "
+                                f"result format {RESULT_FORMAT} (rerun the command that wrote it).")
 
 
 def to_jsonable(value: Any) -> Any:

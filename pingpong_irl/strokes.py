@@ -8,8 +8,11 @@ move it to and from Parquet or CSV without loss. Rows are counted from 0 in mess
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -243,15 +246,42 @@ class _Place(str):
 
 
 def _read_csv(path: Path) -> pd.DataFrame:
-    """Read a CSV with every field as text; typing happens in validation."""
+    """Read a CSV with every field as text; typing happens in validation.
+
+    A wrong encoding, a wrong delimiter, a row with more fields than the header and a
+    truncated last line are each named in one sentence, with the file's line.
+    """
+    raw = path.read_bytes()
+    if not raw.strip():
+        raise StrokeTableError(f"{path}: is empty; expected a CSV with a header row.")
     try:
-        return pd.read_csv(path, dtype=str, keep_default_na=False, na_values=[], encoding="utf-8")
+        text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise StrokeTableError(f"{path}: is not UTF-8 text (byte {exc.start}); expected a UTF-8 CSV.") from exc
-    except pd.errors.EmptyDataError as exc:
-        raise StrokeTableError(f"{path}: is empty; expected a CSV with a header row.") from exc
+        line = raw[:exc.start].count(b"\n") + 1
+        raise StrokeTableError(f"{path}: is not UTF-8 text (line {line}, byte {exc.start}); expected a UTF-8 CSV "
+                               f"(re-save it as UTF-8).") from exc
+    header = text.splitlines()[0]
+    try:
+        frame = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False, na_values=[])
     except pd.errors.ParserError as exc:
+        fields = re.search(r"Expected (\d+) fields in line (\d+), saw (\d+)", str(exc))
+        if fields:
+            expected, line, saw = fields.groups()
+            raise StrokeTableError(f"{path}: line {line} has {saw} fields; expected {expected}, as in the "
+                                   f"header.") from exc
         raise StrokeTableError(f"{path}: cannot be parsed as CSV ({first_line(exc)}).") from exc
+    if len(frame.columns) == 1 and "match_id" not in frame.columns:
+        for sep in (";", "\t", "|"):
+            if sep in header:
+                raise StrokeTableError(f"{path}: the header is one field holding {sep!r}; expected fields "
+                                       f"separated by ',', not {sep!r}.")
+    if not text.endswith(("\n", "\r")) and len(frame):
+        last = next(csv.reader([text.rsplit("\n", 1)[-1]]), [])
+        if len(last) < len(frame.columns):
+            raise StrokeTableError(f"{path}: appears truncated: its last line (line {len(frame) + 1}) has "
+                                   f"{len(last)} of {len(frame.columns)} fields and no line end; expected a "
+                                   f"complete CSV.")
+    return frame
 
 
 def _extra_kind(series: pd.Series) -> str:

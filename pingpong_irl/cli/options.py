@@ -59,9 +59,9 @@ def say(args: argparse.Namespace, text: str) -> None:
 def json_output(args: argparse.Namespace, payload: dict, inputs: Sequence[str | Path] = ()) -> None:
     """Write ``payload`` to ``--json PATH`` when given."""
     if getattr(args, "json", None):
-        from ..fileio import write_json
+        from ..fileio import stamped, write_json
 
-        write_json(payload, args.json, force=args.force, inputs=inputs)
+        write_json(stamped(payload), args.json, force=args.force, inputs=inputs)
 
 
 def progress(unit: str):

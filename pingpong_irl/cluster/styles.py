@@ -40,11 +40,13 @@ def cluster_styles(strokes: pd.DataFrame, method: str = "dpm-irl", players=None,
     for where, ids in (("baseline", baseline_ids), ("players", chosen)):
         unknown = [p for p in ids if p not in hitters]
         if unknown:
-            raise FitError(f"{where}: player '{unknown[0]}' hits no stroke in the stroke table; expected some of "
-                           f"{', '.join(sorted(hitters))}.")
+            text = (f"player '{unknown[0]}' hits no stroke in the stroke table; expected some of "
+                    f"{', '.join(sorted(hitters))}.")
+            raise FitError(f"{where}: {text}", cli=f"--{where}: {text}")
     both = sorted(set(baseline_ids) & set(chosen))
     if both:
-        raise FitError(f"players, baseline: player '{both[0]}' is in both; expected disjoint lists.")
+        text = f"player '{both[0]}' is in both; expected disjoint lists."
+        raise FitError(f"players, baseline: {text}", cli=f"--players, --baseline: {text}")
     if len(chosen) < 2:
         raise FitError(f"players: {len(chosen)} player(s) to cluster; expected at least two who hit in the table.")
     clusterer = make_clusterer(method, random_state=random_state, **params)

@@ -69,14 +69,14 @@ def prepare_strokes(strokes: pd.DataFrame, experts, baseline, horizon: int, feat
     dropped = int(((is_expert | is_baseline) & ~finite).sum())
     missing = _missing_note(means, is_expert, names)
     if len(expert_rows) < 2:
-        raise FitError(f"experts: {len(expert_rows)} usable stroke(s) of {', '.join(experts)} "
+        raise _about("experts", f"{len(expert_rows)} usable stroke(s) of {', '.join(experts)} "
                        f"({int(is_expert.sum())} in the table, {int((is_expert & ~finite).sum())} with missing "
                        f"features{missing}); expected at least 2.")
     if (is_expert & ~finite).sum() > MISSING_WARNING * is_expert.sum():
         warnings.warn(f"experts: {int((is_expert & ~finite).sum())} of {int(is_expert.sum())} strokes left out for "
                       f"missing feature values{missing}.", FitWarning, stacklevel=3)
     if needs_baseline and len(baseline_rows) == 0:
-        raise FitError(f"baseline: no usable baseline strokes (players: {', '.join(baseline) or 'none'}); "
+        raise _about("baseline", f"no usable baseline strokes (players: {', '.join(baseline) or 'none'}); "
                        f"expected strokes of players other than the experts.")
     if windows and horizon > 1 and not ((members[expert_rows, 1:] >= 0).any()):
         raise FitError(f"horizon {horizon}: none of the experts' {len(expert_rows)} usable strokes has a later "
@@ -125,10 +125,10 @@ def resolve_players(strokes: pd.DataFrame, experts, baseline, needs_baseline: bo
     hitters = sorted(set(strokes["hitter"].astype(str)))
     experts = player_list(experts, "experts")
     if not experts:
-        raise FitError("experts: no player id given; expected one or more ids of players who hit in the table.")
+        raise _about("experts", "no player id given; expected one or more ids of players who hit in the table.")
     for player in experts:
         if player not in hitters:
-            raise FitError(f"experts: player '{player}' hits no stroke in the stroke table; expected one of "
+            raise _about("experts", f"player '{player}' hits no stroke in the stroke table; expected one of "
                            f"{', '.join(hitters)}.")
     if baseline is None:
         baseline = tuple(p for p in hitters if p not in experts)
@@ -136,15 +136,20 @@ def resolve_players(strokes: pd.DataFrame, experts, baseline, needs_baseline: bo
         baseline = player_list(baseline, "baseline")
         for player in baseline:
             if player in experts:
-                raise FitError(f"baseline: player '{player}' is also an expert; expected disjoint experts and "
+                raise _about("baseline", f"player '{player}' is also an expert; expected disjoint experts and "
                                f"baseline.")
             if player not in hitters:
-                raise FitError(f"baseline: player '{player}' hits no stroke in the stroke table; expected one of "
+                raise _about("baseline", f"player '{player}' hits no stroke in the stroke table; expected one of "
                                f"{', '.join(hitters)}.")
     if needs_baseline and not baseline:
-        raise FitError("baseline: no baseline strokes, since every player who hits is an expert; expected "
+        raise _about("baseline", "no baseline strokes, since every player who hits is an expert; expected "
                        "strokes of at least one other player.")
     return experts, tuple(baseline)
+
+
+def _about(argument: str, text: str) -> FitError:
+    """Give the error about a player-list argument, named as the API has it and as the command line's flag."""
+    return FitError(f"{argument}: {text}", cli=f"--{argument}: {text}")
 
 
 def as_window_matrix(values, names, where: str, ndim: int = 2) -> tuple[np.ndarray, tuple[str, ...]]:

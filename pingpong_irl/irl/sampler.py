@@ -137,7 +137,8 @@ def fit_choice_sets(alternatives, data, horizon: int, scale_and_select, rng: np.
     if len(expert_rows) < 2:
         text = (f"experts: {len(expert_rows)} usable expert strokes besides serves; sampled alternatives need at "
                 f"least two ({{}} fits serves too).")
-        raise FitError(text.format("ShotSampler(include_serves=True)"), cli=text.format("--include-serves"))
+        raise FitError(text.format("ShotSampler(include_serves=True)"),
+                       cli="--" + text.format("--include-serves"))
     rows = np.concatenate([expert_rows, baseline_rows])
     scale, keep = scale_and_select(data.windows[rows], data.names, cells_vary=True)
     names = [data.names[i] for i in keep]

@@ -22,7 +22,7 @@ import pandas as pd
 from .._version import __version__
 from ..errors import ReportError
 from ..features import compute_features
-from ..fileio import to_jsonable
+from ..fileio import check_stamp, to_jsonable
 from ..players import player_table, players_summary
 from . import sections
 from .fits import check_players, fit_groups, fit_players, receiver_hand
@@ -165,9 +165,16 @@ def _result(value: str | os.PathLike | Mapping | None, flag: str) -> Mapping | N
     except json.JSONDecodeError as exc:
         raise ReportError(f"{path} ({flag}): not valid JSON at line {exc.lineno}; expected the JSON the study "
                           f"command writes.") from exc
+    except UnicodeDecodeError as exc:
+        raise ReportError(f"{path} ({flag}): is not UTF-8 text (byte {exc.start}); expected the JSON the study "
+                          f"command writes.") from exc
+    except OSError as exc:
+        raise ReportError(f"{path} ({flag}): cannot be read ({exc.strerror or exc}); expected the JSON the study "
+                          f"command writes.") from exc
     if not isinstance(loaded, Mapping):
         raise ReportError(f"{path} ({flag}): holds a {type(loaded).__name__}; expected a JSON object.")
-    return loaded
+    check_stamp(loaded, f"{path} ({flag})")
+    return {k: v for k, v in loaded.items() if k != "written_by"}
 
 
 def _read_tracks(path: str | os.PathLike) -> pd.DataFrame:
