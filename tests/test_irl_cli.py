@@ -73,7 +73,7 @@ def test_bad_data_exits_1_with_one_sentence_and_writes_nothing(tmp_path, strokes
                  "--json", str(out)])
     assert code == 1 and not out.exists()
     err = capsys.readouterr().err
-    assert err.startswith("pingpong-irl: error: experts: player 'ghost'") and err.count("\n") == 1
+    assert err.startswith("pingpong-irl: error: --experts: player 'ghost'") and err.count("\n") == 1
 
 
 def test_an_existing_output_needs_force(tmp_path, strokes_file, capsys):
