@@ -23,7 +23,7 @@ FORWARD_COST = 0.8
 FORWARD_FREE = 0.3
 """Distance [m] toward the net a player covers by leaning, without stepping."""
 MIN_COMFORT = 0.05
-OFF_BALANCE = 0.6
+OFF_BALANCE = 2.0
 """Seconds [s] a player with comfort 0 needs to regain balance before walking back (× (1 − q))."""
 COMFORT_SHARE = 0.45
 """Share of its reach at which a player likes the ball: nearer needs no stretch."""

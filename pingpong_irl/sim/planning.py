@@ -62,6 +62,8 @@ class Situation:
     comfort: np.ndarray
     receiver_y: np.ndarray
     receiver_vy: np.ndarray
+    receiver_delay: np.ndarray | float = 0.0
+    """Time [s] the receiver still needs to regain its balance before it can move (after a stretched stroke)."""
 
 
 @dataclass(frozen=True)
@@ -119,8 +121,15 @@ def error_std(player: PlayerProfile, speed: np.ndarray, comfort: np.ndarray, hit
     """
     awkward = 1.0 - np.asarray(comfort, dtype=float)
     low = np.clip((HIGH_BALL - np.asarray(hit_z, dtype=float)) / 0.15, 0.0, 1.0)
-    risk = 0.2 + 3.0 * low + 1.5 * awkward
+    risk = 0.3 + 5.0 * low + 2.0 * awkward
     return player.execution_noise * (1.0 + 2.5 * awkward) * (1.0 + (np.asarray(speed, dtype=float) / 15.0) ** 2 * risk)
+
+
+def stroke_topspin(player: PlayerProfile, speed: np.ndarray, comfort: np.ndarray) -> np.ndarray:
+    """Give the topspin [rad/s] of a stroke: the player's style, lost with comfort (a stretched or jammed
+    player cannot brush the ball, so its lift flies flatter and sits up after the bounce)."""
+    return np.minimum(player.topspin_per_speed * np.asarray(speed, dtype=float), MAX_TOPSPIN) * (
+        np.asarray(comfort, dtype=float) ** 2)
 
 
 def speed_cap(player: PlayerProfile, comfort: np.ndarray) -> np.ndarray:
@@ -171,7 +180,7 @@ def lookahead_targets(player: PlayerProfile, shape: tuple[int, ...], comfort: np
 def shots_to(situation: Situation, target_x: np.ndarray, target_y: np.ndarray, speed: np.ndarray,
              player: PlayerProfile) -> Shots:
     """Give the launches of shots from the situation's hit point to the targets."""
-    topspin = np.minimum(player.topspin_per_speed * speed, MAX_TOPSPIN)
+    topspin = stroke_topspin(player, speed, np.asarray(situation.comfort)[..., None])
     flight = launch_between(situation.hit_x[..., None], situation.hit_y[..., None], situation.hit_z[..., None],
                             target_x, target_y, speed, topspin)
     feasible = flight.feasible & (flight.net_clearance > 0.0)
@@ -185,6 +194,7 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
     sx = lambda a: np.asarray(a)[..., None]  # noqa: E731  (situation fields against candidates)
     hit_x, hit_y, hit_z = sx(situation.hit_x), sx(situation.hit_y), sx(situation.hit_z)
     receiver_y, receiver_vy, comfort = sx(situation.receiver_y), sx(situation.receiver_vy), sx(situation.comfort)
+    delay = sx(situation.receiver_delay)[..., None]
     tx, ty = shots.target_x, shots.target_y
     receiver_line = HALF_LENGTH + receiver.depth
     columns = {"hit_x": hit_x, "hit_y": hit_y, "vx": shots.velocity[..., 0], "vy": shots.velocity[..., 1],
@@ -215,7 +225,7 @@ def assess(situation: Situation, shots: Shots, hitter: PlayerProfile, receiver: 
     elbow = receiver_y[..., None] + receiver.forehand * ELBOW_OFFSET
     points = receive(ball.y, shots.flight_time[..., None] + ball.after, receiver_y[..., None],
                      receiver_vy[..., None], np.abs(ball.y - elbow), ball.speed, ball.forward,
-                     reaction_time=receiver.reaction_time, acceleration=receiver.max_lateral_acceleration,
+                     reaction_time=receiver.reaction_time + delay, acceleration=receiver.max_lateral_acceleration,
                      top_speed=receiver.max_lateral_speed, reach=receiver.reach)
     reception = Reception(*(_mean_last(getattr(points, f)) for f in Reception.__dataclass_fields__))
     ball = BallAtLine(*(_mean_last(getattr(ball, f)) for f in BallAtLine.__dataclass_fields__))
@@ -347,7 +357,7 @@ def _next_situation(hitter: PlayerProfile, receiver: PlayerProfile, reception, b
     speed = receiver.min_speed + (speed_cap(receiver, reception.comfort) - receiver.min_speed) / 2.0
     start_x, start_y = -ball.x, -ball.y  # the receiver's frame
     back = launch_between(start_x, start_y, ball.z, RETURN_TARGET_X, 0.0, speed,
-                          np.minimum(receiver.topspin_per_speed * speed, MAX_TOPSPIN))
+                          stroke_topspin(receiver, speed, reception.comfort))
     heading = np.arctan2(-start_y, RETURN_TARGET_X - start_x)
     meet = hitting_point(RETURN_TARGET_X, 0.0, heading, back.landing_velocity, back.spin, hitter.depth)
     time = np.where(np.isfinite(back.flight_time), back.flight_time, 0.6) + meet.after
@@ -367,7 +377,9 @@ def _next_situation(hitter: PlayerProfile, receiver: PlayerProfile, reception, b
     receiver_vy = np.clip((receiver_home - reception.body_y) / RECOVERY_TIME, -receiver.max_lateral_speed,
                           receiver.max_lateral_speed) * (share < 1.0)
     # Back to the hitter's frame (turn the receiver's frame by 180°).
-    situation = Situation(-meet.x, -meet.y, meet.z, _mean_last(hitter_meets.comfort), receiver_y, receiver_vy)
+    delay = np.maximum(OFF_BALANCE * (1.0 - reception.comfort) - time, 0.0)
+    situation = Situation(-meet.x, -meet.y, meet.z, _mean_last(hitter_meets.comfort), receiver_y, receiver_vy,
+                          delay)
     return situation, _mean_last(hitter_meets.reach_probability)
 
 

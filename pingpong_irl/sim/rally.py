@@ -20,7 +20,7 @@ from ..table import HALF_LENGTH
 from .footwork import OFF_BALANCE, receive, recover
 from .meeting import hitting_point, meeting_after_bounce
 from .physics import BallState, Flight, PhysicsSettings, fly
-from .planning import MAX_TOPSPIN, Choice, Situation, choose_shot, error_std
+from .planning import Choice, Situation, choose_shot, error_std, stroke_topspin
 from .profiles import PlayerProfile
 from .serves import choose_serve
 
@@ -90,7 +90,8 @@ def play_rally(server: PlayerProfile, receiver: PlayerProfile, server_end: float
             hitter.y = side * float(hit.hit_y)
         else:
             hit = Situation(*(np.asarray(v, dtype=float) for v in (
-                side * ball.x, side * ball.y, ball.z, comfort, side * other.y, side * other.vy)))
+                side * ball.x, side * ball.y, ball.z, comfort, side * other.y, side * other.vy,
+                max(other.steady - t, 0.0))))
             choice = choose_shot(hit, hitter.profile, other.profile, rng, n_candidates, n_lookahead)
             first = None
         start = _execute(choice, first, hitter.profile, t, side, rng)
@@ -140,8 +141,8 @@ def _execute(choice: Choice, first: tuple[float, float] | None, player: PlayerPr
     aim = np.array(first if first is not None else (shots.target_x[k], shots.target_y[k]), dtype=float)
     scale = 0.5 if first is not None else 1.0  # a serve's error at its first bounce grows by the second
     aim = aim + scale * sigma * rng.standard_normal(2)
-    topspin = float(shots.topspin[k]) if first is not None else min(player.topspin_per_speed * actual_speed,
-                                                                     MAX_TOPSPIN)
+    topspin = float(shots.topspin[k]) if first is not None else float(stroke_topspin(player, actual_speed,
+                                                                                     hit.comfort))
     position = np.array([hit.hit_x, hit.hit_y, hit.hit_z], dtype=float)
     shot = launch(position, aim, actual_speed, topspin)
     if shot.feasible:
@@ -214,8 +215,9 @@ def _meet(flight: Flight, receiver: Player, start: BallState, side: float):
     end = flight.end
     p = receiver.profile
     speed = float(np.sqrt(end.vx**2 + end.vy**2 + end.vz**2))
+    off_balance = max(receiver.steady - start.t, 0.0)  # a receiver still off balance reacts late
     met = receive(end.y, end.t - start.t, receiver.y, receiver.vy, abs(end.y - receiver.elbow), speed,
-                  HALF_LENGTH + p.depth - side * end.x, reaction_time=p.reaction_time,
+                  HALF_LENGTH + p.depth - side * end.x, reaction_time=p.reaction_time + off_balance,
                   acceleration=p.max_lateral_acceleration, top_speed=p.max_lateral_speed, reach=p.reach)
     return met if float(met.margin) >= 0.0 else None
 
