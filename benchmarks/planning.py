@@ -11,7 +11,11 @@ random streams (common random numbers). Prints JSON with, per scenario:
 * ``setup_share``: share of the subject's returned balls that leave the receiver
   uncomfortable (comfort < 0.6 on its return), and the subject's winner rate on its next
   shot after one and after any other returned ball;
-* ``mean_rally_length`` (strokes) and the planner's speed (strokes per CPU second).
+* ``mean_rally_length`` (strokes) and the planner's speed (strokes per CPU second);
+* ``oracle_separation``: how well the simulator's own planner tells the twins apart, the
+  ceiling of any horizon estimate: per twin, the mean per-shot log-likelihood lead of its
+  true horizon over each other horizon on the very candidate sets it chose from (95 %
+  interval by rally), and the shots a 95 % interval above 0 needs at that lead.
 
     python benchmarks/planning.py [--rallies 600] [--seed 3] [--scenarios twins paper]
 """
@@ -29,7 +33,7 @@ import pandas as pd
 
 from pingpong_irl.ballistics import launch_table
 from pingpong_irl.features import CELL_FEATURES, compute_features
-from pingpong_irl.sim import Match, builtin_scenario, simulate
+from pingpong_irl.sim import Match, builtin_scenario, planning, rally, simulate
 
 SUBJECTS = {"twins": ("twin_h1", "opponent"), "paper": ("expert_1", "opponent")}
 """Subject and opponent of each scenario; the subject's own horizon is replaced by 1, 2 and 3."""
@@ -50,6 +54,60 @@ def twin_run(name: str, horizon: int, rallies: int, seed: int) -> tuple[pd.DataF
     start = time.process_time()
     strokes = simulate(scenario, seed=seed).strokes
     return strokes, time.process_time() - start
+
+
+class OracleLog:
+    """Record, for the subject's shots, the log-probability of the chosen candidate under every horizon's planner.
+
+    Wraps the rally's shot choice; the wrapped choice is the original one (same draws),
+    the other horizons value the same candidates (their look-ahead draws nothing).
+    """
+
+    def __init__(self, subject: str):
+        self.subject, self.rows, self.original = subject, [], rally.choose_shot
+
+    def __enter__(self) -> OracleLog:
+        def choose(situation, hitter, receiver, rng, n_candidates, n_lookahead):
+            choice = self.original(situation, hitter, receiver, rng, n_candidates, n_lookahead)
+            if hitter.id == self.subject and np.isfinite(choice.values[choice.index]):
+                usable = choice.shots.feasible & np.isfinite(choice.values)
+                row = {}
+                for h in (1, 2, 3):
+                    values, _ = planning.window_values(choice.situation, choice.shots, replace(hitter, horizon=h),
+                                                       receiver, rng, n_lookahead)
+                    logits = np.where(usable & np.isfinite(values), hitter.rationality * values, -np.inf)
+                    top = logits.max()
+                    row[h] = float(logits[choice.index] - top - np.log(np.exp(logits - top).sum()))
+                self.rows.append(row)
+            return choice
+
+        rally.choose_shot = choose
+        return self
+
+    def __exit__(self, *exc) -> None:
+        rally.choose_shot = self.original
+
+
+def oracle_separation(name: str, rallies: int, seed: int) -> dict:
+    """Give, per true horizon of the subject, the planner's per-shot log-likelihood lead of the truth."""
+    out = {}
+    for truth in (1, 3):
+        with OracleLog(SUBJECTS[name][0]) as log:
+            twin_run(name, truth, rallies, seed)
+        frame = pd.DataFrame(log.rows).replace(-np.inf, np.nan).dropna()
+        leads = {}
+        for other in (1, 2, 3):
+            if other == truth:
+                continue
+            lead = (frame[truth] - frame[other]).to_numpy()
+            half = 1.96 * lead.std(ddof=1) / np.sqrt(len(lead))
+            needed = (1.96 * lead.std(ddof=1) / lead.mean()) ** 2 if lead.mean() > 0 else None
+            mean = float(lead.mean())
+            leads[f"over_H{other}"] = {"nats_per_shot": round(mean, 4),
+                                       "ci95": [round(mean - half, 4), round(mean + half, 4)],
+                                       "shots_needed": None if needed is None else int(np.ceil(needed))}
+        out[f"true_H{truth}"] = {"shots": int(len(frame)), **leads}
+    return out
 
 
 def rally_wins(strokes: pd.DataFrame, subject: str) -> np.ndarray:
@@ -117,6 +175,7 @@ def study(name: str, rallies: int, seed: int) -> dict:
         "setup_share": {f"H{h}": setups(strokes, subject) for h, (strokes, _) in runs.items()},
         "mean_rally_length": {f"H{h}": round(len(s) / s["rally_id"].nunique(), 2) for h, (s, _) in runs.items()},
         "strokes_per_cpu_s": {f"H{h}": round(len(s) / cpu) for h, (s, cpu) in runs.items()},
+        "oracle_separation": oracle_separation(name, max(rallies // 3, 50), seed),
     }
 
 
