@@ -1,11 +1,22 @@
 """The planner and footwork models, against closed forms and limiting cases."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from pingpong_irl.sim import PlayerProfile
 from pingpong_irl.sim.footwork import covered_distance, receive, recover
-from pingpong_irl.sim.planning import Situation, choose_shot, error_std, sample_targets, shots_to, window_values
+from pingpong_irl.sim.planning import (
+    Situation,
+    assess,
+    choose_shot,
+    error_std,
+    sample_targets,
+    shots_to,
+    stroke_topspin,
+    window_values,
+)
 from pingpong_irl.table import HALF_LENGTH, HALF_WIDTH
 
 
@@ -47,7 +58,7 @@ def test_execution_error_grows_with_speed_and_discomfort_and_is_smallest_on_high
     assert error_std(player, 25.0, 1.0, 0.2) > error_std(player, 10.0, 1.0, 0.2)
     assert error_std(player, 10.0, 0.4, 0.2) > error_std(player, 10.0, 1.0, 0.2)
     assert error_std(player, 25.0, 1.0, 0.45) < error_std(player, 25.0, 1.0, 0.15)
-    assert error_std(player, 5.0, 1.0, 0.5) == pytest.approx(0.05 * (1 + (5 / 15) ** 2 * 0.2))
+    assert error_std(player, 5.0, 1.0, 0.5) == pytest.approx(0.05 * (1 + (5 / 15) ** 2 * 0.3))
 
 
 def test_candidate_targets_cover_the_receivers_half_and_slow_down_with_discomfort():
@@ -99,3 +110,53 @@ def test_longer_horizons_value_the_same_shots_differently():
     v3, _ = window_values(_situation(), shots, far, PlayerProfile("q"), rng, (8, 6))
     ok = shots.feasible
     assert not np.allclose(v1[ok], v3[ok])
+
+
+def test_a_stretched_stroke_loses_its_topspin():
+    player = PlayerProfile("p", topspin_per_speed=6.0)
+    assert stroke_topspin(player, 10.0, 1.0) == pytest.approx(60.0)
+    assert stroke_topspin(player, 10.0, 0.5) == pytest.approx(15.0)
+    assert stroke_topspin(player, 80.0, 1.0) == pytest.approx(300.0)  # the style's cap
+
+
+def test_a_receiver_still_off_balance_reaches_fewer_balls():
+    hitter, receiver = PlayerProfile("p", weights={"won": 3.0, "lost": -3.0}), PlayerProfile("q")
+    ty = np.linspace(-0.7, 0.7, 15)
+    tx, speed = np.full(ty.shape, 1.1), np.full(ty.shape, 12.0)
+    steady = _situation()
+    late = replace(steady, receiver_delay=np.asarray(0.4))
+    won = [assess(s, shots_to(s, tx, ty, speed, hitter), hitter, receiver, look_ahead=False).features["won"]
+           for s in (steady, late)]
+    assert np.all(won[1] >= won[0] - 1e-12) and won[1].mean() > won[0].mean() + 0.1
+
+
+def test_a_fast_wide_ball_leaves_the_receiver_off_balance_for_the_next_shot():
+    """A ball that stretches the receiver leaves it off balance: the planner expects it to react late next time."""
+    hitter, receiver = PlayerProfile("p", weights={"won": 3.0, "lost": -3.0}), PlayerProfile("q")
+    situation = _situation()
+    shots = shots_to(situation, np.array([1.1, 1.1]), np.array([0.0, 0.7]), np.array([20.0, 20.0]), hitter)
+    delay = assess(situation, shots, hitter, receiver).next.receiver_delay
+    assert delay[1] > 0.3 and delay[0] < 0.05
+    # From the same next ball, a receiver that late loses more of the hitter's next shots.
+    nxt = replace(_situation(hit_z=0.25), receiver_delay=np.asarray(delay[1]))
+    follow = shots_to(nxt, np.array([1.1, 1.1]), np.array([-0.6, 0.6]), np.array([14.0, 14.0]), hitter)
+    late = assess(nxt, follow, hitter, receiver, look_ahead=False).features["won"]
+    early = assess(_situation(hit_z=0.25), follow, hitter, receiver, look_ahead=False).features["won"]
+    assert np.all(late > early + 0.1)
+
+
+@pytest.mark.slow
+def test_set_ups_pay_in_the_executed_rally():
+    """In play, a return that leaves the receiver uncomfortable is followed by far more winners on the next shot."""
+    from pingpong_irl.sim import Match, builtin_scenario, simulate
+
+    scenario = builtin_scenario("twins")
+    scenario = replace(scenario, matches=(Match(("twin_h3", "opponent"), 150),))
+    strokes = simulate(scenario).strokes.sort_values(["rally_id", "stroke_index"])
+    by_rally = strokes.groupby("rally_id")
+    receiver_comfort = by_rally["comfort"].shift(-1)
+    next_winner = by_rally["outcome"].shift(-2) == "winner"
+    returned = (strokes["outcome"] == "in") & receiver_comfort.notna() & (strokes["stroke_index"] > 0)
+    set_up = returned & (receiver_comfort < 0.6)
+    assert set_up.sum() >= 30
+    assert next_winner[set_up].mean() > next_winner[returned & ~set_up].mean() + 0.2
