@@ -113,7 +113,7 @@ def test_the_command_names_the_built_in_scenarios_and_refuses_an_unknown_one(tmp
     with pytest.raises(SystemExit):
         main(["simulate", "--help"])
     help_text = " ".join(capsys.readouterr().out.split())
-    assert "built-in scenario (installed with the package: attacker, paper, sample, styles)" in help_text
+    assert "built-in scenario (installed with the package: attacker, paper, sample, styles, twins)" in help_text
     monkeypatch.chdir(tmp_path)
     assert main(["simulate", "papr", "--out", "s.parquet"]) == 1
     err = capsys.readouterr().err
