@@ -24,6 +24,7 @@ COMMANDS = (
     "simulate",
     "infer",
     "horizons",
+    "classify",
     "cluster",
     "players",
     "report",

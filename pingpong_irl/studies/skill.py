@@ -77,8 +77,8 @@ class SkillStudy:
     def labels_note(self) -> str:
         note = f"{len(self.experts)} experts against {len(self.novices)} novices"
         if self.few_labels:
-            note += (f": few labels — one player moves the accuracy by {1 / (len(self.experts) + len(self.novices)):.2f}"
-                     ", and the intervals are wide")
+            share = 1 / (len(self.experts) + len(self.novices))
+            note += f": few labels — one player moves the accuracy by {share:.2f}, and the intervals are wide"
         return note
 
     def to_dict(self) -> dict:
