@@ -2,7 +2,7 @@
 
 The H-window of a shot averages its features with the player's next H − 1 shots in the
 rally (:mod:`pingpong_irl.windows`). When the rally goes on after a shot (the receiver
-returns it), those later shots are estimated by a k-NN regression over the fitted player's
+returns it), those later shots are estimated by a regression over the fitted player's
 own returned strokes on their (state, shot) inputs: A = E[1 / (1 + N)] and
 B = E[S / (1 + N)], with S the summed features of the N later shots that exist. A shot's
 expected window is then
@@ -12,6 +12,14 @@ expected window is then
 the exact expectation of the window mean given those regressions. Every candidate, the
 observed shot included, is scored this way, so that the observed window's realised later
 shots never stand out against regressed ones.
+
+The regression (``model``): "quadratic", ridge regression on the standardised inputs, their
+squares and pairwise products, the ridge penalty chosen by generalised cross-validation;
+its cost is linear in the strokes it learns from and the shots it scores (a fixed number of
+coefficients per query). "neighbours", the k-NN regression it replaced, compares every shot
+with up to :data:`MAX_REFERENCE_STROKES` recorded strokes; it is kept as the reference the
+benchmarks measure against (``docs/scale.md``: on the same tables the quadratic model
+predicts held-out strokes' later windows better and recovers the reward as well).
 """
 
 from __future__ import annotations
@@ -19,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from sklearn.linear_model import RidgeCV
 from sklearn.neighbors import KNeighborsRegressor
 
 from ..features import OUTCOME_CODES
@@ -27,6 +36,11 @@ from .states import StateScale
 
 MAX_REFERENCE_STROKES = 4000
 """Most strokes the neighbour regression searches (a seeded subsample beyond), so its cost grows linearly."""
+CONTINUATION_MODELS = ("quadratic", "neighbours")
+RIDGE_PENALTIES = np.geomspace(1e-3, 1e5, 17)
+"""Ridge penalties the quadratic model chooses from (on unit-variance terms), by generalised cross-validation."""
+PREDICT_CHUNK = 32768
+"""Shots scored per block by the quadratic model (bounds the memory of its terms)."""
 
 
 def default_neighbours(m: int) -> int:
@@ -40,15 +54,19 @@ class Continuation:
 
     k_neighbors: int | None = None
     random_state: int = 0
+    model: str = "quadratic"
 
     def fit(self, shots: StrokeShots, values: np.ndarray, members: np.ndarray, rows: np.ndarray) -> Continuation:
         """Learn from the returned strokes on ``rows`` (features ``values``, windows ``members``); give self."""
+        if self.model not in CONTINUATION_MODELS:
+            raise ValueError(f"continuation: expected one of {', '.join(CONTINUATION_MODELS)}, got {self.model!r}.")
         rows = np.asarray(rows)
         rows = rows[shots.outcome[rows] == OUTCOME_CODES["in"]]
         self.n_features_ = values.shape[1]
-        if len(rows) > MAX_REFERENCE_STROKES:
+        if self.model == "neighbours" and len(rows) > MAX_REFERENCE_STROKES:
             rows = np.sort(np.random.default_rng(self.random_state).choice(rows, MAX_REFERENCE_STROKES, replace=False))
         self.n_reference_ = len(rows)
+        self.k_ = None
         if len(rows) == 0:
             self.model_ = None
             return self
@@ -61,10 +79,13 @@ class Continuation:
         for i in range(later.shape[1]):  # a loop over the horizon, not over strokes
             total[present[:, i]] += np.nan_to_num(values[later[present[:, i], i]])
         targets = np.hstack([(1.0 / (1.0 + count))[:, None], total / (1.0 + count)[:, None]])
-        k = default_neighbours(len(rows)) if self.k_neighbors is None else int(self.k_neighbors)
-        self.k_ = min(k, len(rows))
-        self.model_ = KNeighborsRegressor(n_neighbors=self.k_).fit(self._inputs(shots, rows, actions[:, None]),
-                                                                   targets)
+        inputs = self._inputs(shots, rows, actions[:, None])
+        if self.model == "neighbours":
+            k = default_neighbours(len(rows)) if self.k_neighbors is None else int(self.k_neighbors)
+            self.k_ = min(k, len(rows))
+            self.model_ = KNeighborsRegressor(n_neighbors=self.k_).fit(inputs, targets)
+        else:
+            self.model_ = _Quadratic().fit(inputs, targets)
         return self
 
     def predict(self, shots: StrokeShots, rows: np.ndarray, candidates: Shots) -> tuple[np.ndarray, np.ndarray]:
@@ -82,5 +103,39 @@ class Continuation:
         return np.concatenate([state, z_action], axis=-1).reshape(n * k, -1)
 
     def describe(self) -> dict:
-        return {"continuation": "k-NN regression over the fitted players' own returned strokes",
-                "continuation_k_neighbors": getattr(self, "k_", None), "continuation_strokes": self.n_reference_}
+        if self.model == "neighbours":
+            return {"continuation": "k-NN regression over the fitted players' own returned strokes",
+                    "continuation_k_neighbors": self.k_, "continuation_strokes": self.n_reference_}
+        return {"continuation": "quadratic ridge regression over the fitted players' own returned strokes",
+                "continuation_penalty": None if self.model_ is None else self.model_.penalty_,
+                "continuation_strokes": self.n_reference_}
+
+
+class _Quadratic:
+    """Ridge regression on the varying inputs, their squares and pairwise products (unit-variance terms)."""
+
+    def fit(self, inputs: np.ndarray, targets: np.ndarray) -> _Quadratic:
+        spread = inputs.std(axis=0)
+        self.columns_ = np.flatnonzero(spread > 0)
+        self.centre_, self.spread_ = inputs.mean(axis=0)[self.columns_], spread[self.columns_]
+        p = len(self.columns_)
+        self.pairs_ = np.triu_indices(p)
+        terms = self._terms(inputs)
+        self.term_mean_, term_std = terms.mean(axis=0), terms.std(axis=0)
+        self.term_std_ = np.where(term_std > 0, term_std, 1.0)
+        ridge = RidgeCV(alphas=RIDGE_PENALTIES).fit((terms - self.term_mean_) / self.term_std_, targets)
+        self.coef_ = ridge.coef_.T / self.term_std_[:, None]
+        self.intercept_ = ridge.intercept_ - self.term_mean_ @ self.coef_
+        self.penalty_ = float(ridge.alpha_)
+        return self
+
+    def _terms(self, inputs: np.ndarray) -> np.ndarray:
+        z = (inputs[:, self.columns_] - self.centre_) / self.spread_
+        return np.hstack([z, z[:, self.pairs_[0]] * z[:, self.pairs_[1]]])
+
+    def predict(self, inputs: np.ndarray) -> np.ndarray:
+        out = np.empty((len(inputs), len(self.intercept_)))
+        for start in range(0, len(inputs), PREDICT_CHUNK):  # blocks of shots, to bound the terms' memory
+            block = slice(start, start + PREDICT_CHUNK)
+            out[block] = self._terms(inputs[block]) @ self.coef_ + self.intercept_
+        return out

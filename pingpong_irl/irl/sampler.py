@@ -21,7 +21,7 @@ from ..errors import FitWarning, ParameterError
 from ..features import OUTCOME_CODES
 from ..parameters import check_parameters
 from .choice_sets import ChoiceSets, build_choice_sets
-from .continuation import Continuation
+from .continuation import CONTINUATION_MODELS, Continuation
 from .outcomes import OutcomeModel
 from .shots import ELEVATION_METHODS, FLIGHT_MODEL_TOLERANCE, TOPSPIN_LIMITS, ShotProposal, StrokeShots, player_codes
 from .states import StateScale, stroke_states
@@ -41,16 +41,20 @@ class ShotSampler(BaseEstimator):
     "ballistic" or "uniform"; ``speed_range``/``elevation_range`` override the recorded
     ranges; ``include_serves`` fits serves too (a serve bounces on its own half first and
     is none of the proposal's shots); ``n_folds`` cross-fits the outcome model by rallies;
-    ``k_neighbors`` sets the continuation's k-NN (default √m within [10, 100]).
+    ``continuation`` the regression of the later window shots at horizons above 1
+    ("quadratic", linear cost; "neighbours", the k-NN reference, :mod:`.continuation`);
+    ``k_neighbors`` sets the k of "neighbours" (default √m within [10, 100]).
     """
 
     _parameter_constraints = {
         "n_alternatives": ("int", 1, None), "n_aims": ("int", 0, None), "elevation": ("choice", ELEVATION_METHODS),
         "include_serves": ("bool",), "n_folds": ("int", 1, 20), "k_neighbors": ("int or None", 1, None),
+        "continuation": ("choice", CONTINUATION_MODELS),
     }
 
     def __init__(self, *, n_alternatives: int = 32, n_aims: int = 16, elevation: str = "auto", speed_range=None,
-                 elevation_range=None, include_serves: bool = False, n_folds: int = 3, k_neighbors=None):
+                 elevation_range=None, include_serves: bool = False, n_folds: int = 3, k_neighbors=None,
+                 continuation: str = "quadratic"):
         self.n_alternatives = n_alternatives
         self.n_aims = n_aims
         self.elevation = elevation
@@ -59,6 +63,7 @@ class ShotSampler(BaseEstimator):
         self.include_serves = include_serves
         self.n_folds = n_folds
         self.k_neighbors = k_neighbors
+        self.continuation = continuation
 
     def fit(self, strokes: pd.DataFrame, values: np.ndarray, members: np.ndarray, rows: np.ndarray,
             continuation_rows: np.ndarray, horizon: int, random_state: int = 0) -> ShotSampler:
@@ -92,9 +97,8 @@ class ShotSampler(BaseEstimator):
                                  flown.net_clearance, np.nan)[:, 0]
         self.outcomes_ = OutcomeModel(n_folds=self.n_folds, random_state=random_state).fit(shots, rows, clearance)
         self.horizon_ = int(horizon)
-        self.continuation_ = (Continuation(self.k_neighbors, random_state).fit(shots, values, members,
-                                                                               continuation_rows)
-                              if horizon > 1 else None)
+        self.continuation_ = (Continuation(self.k_neighbors, random_state, self.continuation).fit(
+            shots, values, members, continuation_rows) if horizon > 1 else None)
         return self
 
     def shots_of(self, strokes: pd.DataFrame) -> StrokeShots:
