@@ -48,6 +48,17 @@ def default_neighbours(m: int) -> int:
     return int(np.clip(round(np.sqrt(m)), 10, 100))
 
 
+def later_targets(values: np.ndarray, members: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Give (n, 1 + d) realised [1 / (1 + N), S / (1 + N)] of the strokes on ``rows`` (the regressions' targets)."""
+    later = members[rows, 1:]
+    present = later >= 0
+    count = present.sum(axis=1)
+    total = np.zeros((len(rows), values.shape[1]))
+    for i in range(later.shape[1]):  # a loop over the horizon, not over strokes
+        total[present[:, i]] += np.nan_to_num(values[later[present[:, i], i]])
+    return np.hstack([(1.0 / (1.0 + count))[:, None], total / (1.0 + count)[:, None]])
+
+
 @dataclass
 class Continuation:
     """The regression of a shot's later window shots on its (state, shot) inputs (see the module docstring)."""
@@ -72,13 +83,7 @@ class Continuation:
             return self
         actions = shots.observed(rows).actions()[:, 0]
         self.action_scale_ = StateScale.of(actions, ("aim_x", "aim_y", "speed", "elevation"))
-        later = members[rows, 1:]
-        present = later >= 0
-        count = present.sum(axis=1)
-        total = np.zeros((len(rows), values.shape[1]))
-        for i in range(later.shape[1]):  # a loop over the horizon, not over strokes
-            total[present[:, i]] += np.nan_to_num(values[later[present[:, i], i]])
-        targets = np.hstack([(1.0 / (1.0 + count))[:, None], total / (1.0 + count)[:, None]])
+        targets = later_targets(values, members, rows)
         inputs = self._inputs(shots, rows, actions[:, None])
         if self.model == "neighbours":
             k = default_neighbours(len(rows)) if self.k_neighbors is None else int(self.k_neighbors)

@@ -19,6 +19,13 @@ from .data import StrokeData
 
 OUTCOME_FEATURES = ("won", "lost")
 """Features the soft margins leave unbounded: winning and not failing are every player's aim (``docs/rewards.md``)."""
+WORKING_SET_ROWS = 20000
+"""Rows up to which the soft-margin program is solved whole; beyond, on a working set (:func:`soft_margin`) started
+from the optimum of an evenly spaced part of about this many rows."""
+WORKING_SET_BAND = 0.02
+"""Rows whose hinge argument 1 − w·d lies within this of its kink at the current weights stay in the working set."""
+WORKING_SET_ROUNDS = 8
+"""Most working-set rounds before the whole program is solved."""
 
 
 def soft_margin(differences: np.ndarray, names, solvers, what: str) -> tuple[np.ndarray, str, str, float]:
@@ -27,12 +34,57 @@ def soft_margin(differences: np.ndarray, names, solvers, what: str) -> tuple[np.
     The outcome weights (:data:`OUTCOME_FEATURES`) are free, as the tolerance of RE leaves
     them: bounded like the others, they shrink and the style weights take over their part.
     Gives (w, solver, status, objective).
+
+    Beyond :data:`WORKING_SET_ROWS` rows the same optimum is found on a working set, since a
+    conic solver's cost grows faster than its rows: the rows near their kink at the current
+    weights (and every row that changed side before) keep their hinge, the rows far on the
+    violated side enter as one linear term (their summed 1 − w·d), those far on the satisfied
+    side drop out. That objective is a lower bound of the whole one, equal to it where every
+    row is on its assumed side, so a solution at which no row changed side is the whole
+    program's optimum; otherwise the set is drawn again around the new weights, and after
+    :data:`WORKING_SET_ROUNDS` rounds the whole program is solved.
     """
     names = list(names)
     style = np.flatnonzero(~np.isin(np.asarray(names, dtype=object), OUTCOME_FEATURES))
-    w = cp.Variable(differences.shape[1])
+    free = np.flatnonzero(np.isin(np.asarray(names, dtype=object), OUTCOME_FEATURES))
+    n = len(differences)
+    if n <= WORKING_SET_ROWS:
+        return _soft_program(differences, np.zeros(differences.shape[1]), 0.0, n, style, solvers, what)
+    step = -(-n // WORKING_SET_ROWS)
+    weights = _soft_program(differences[::step], np.zeros(differences.shape[1]), 0.0, len(differences[::step]),
+                            style, solvers, what)[0]
+    # The free weights are boxed in the parts (a linear term alone would leave them unbounded); an optimum inside
+    # the box is the whole program's too (convexity), one on its edge widens it.
+    box = 10.0 * (1.0 + np.abs(weights[free]).max(initial=0.0))
+    moved = np.zeros(n, dtype=bool)
+    for _ in range(WORKING_SET_ROUNDS):
+        argument = 1.0 - differences @ weights
+        kept = (np.abs(argument) < WORKING_SET_BAND) | moved
+        violated = ~kept & (argument > 0)
+        weights, solver, status, objective = _soft_program(differences[kept], differences[violated].sum(axis=0),
+                                                           float(violated.sum()), n, style, solvers, what,
+                                                           (free, box))
+        argument = 1.0 - differences @ weights
+        moved |= ~kept & ((violated & (argument < 0)) | (~violated & (argument > 0)))
+        inside = np.abs(weights[free]).max(initial=0.0) < box * (1.0 - 1e-6)
+        if inside and not (moved & ~kept).any():
+            return weights, solver, status, objective
+        box = box if inside else 10.0 * box
+    return _soft_program(differences, np.zeros(differences.shape[1]), 0.0, n, style, solvers, what)
+
+
+def _soft_program(rows: np.ndarray, linear: np.ndarray, constant: float, n: int, style: np.ndarray, solvers,
+                  what: str, box=None) -> tuple[np.ndarray, str, str, float]:
+    """Minimise (Σ_rows max(0, 1 − w·d) + constant − linear·w) / n, ‖w_style‖₁ ≤ 1; give (w, solver, status, value).
+
+    ``box`` (columns, bound) bounds those weights' magnitudes too.
+    """
+    w = cp.Variable(rows.shape[1])
     constraints = [cp.norm1(w[style]) <= 1] if len(style) else []
-    program = cp.Problem(cp.Minimize(cp.sum(cp.pos(1 - differences @ w)) / len(differences)), constraints)
+    if box is not None and len(box[0]):
+        constraints.append(cp.abs(w[box[0]]) <= box[1])
+    objective = cp.sum(cp.pos(1 - rows @ w)) if len(rows) else 0
+    program = cp.Problem(cp.Minimize((objective + constant - linear @ w) / n), constraints)
     solver, status = solve_program(program, solvers, what)
     return np.asarray(w.value, dtype=float), solver, status, float(program.value)
 
