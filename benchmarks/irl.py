@@ -16,10 +16,15 @@ through their array-level entry (``fit_windows``), d = 20 features:
 References are run in full up to ``--reference-limit`` baseline windows; beyond, their
 time per evaluation (RE) or per expert state (MMS) is measured on a part and scaled to
 the whole run, marked ``"reference_estimated": true``. Then the end-to-end fit from a
-stroke table (features, windows, states, sampled alternatives and their k-NN
-regression) on Boltzmann-toy tables of growing size.
+stroke table at H = 2 (features, windows, states, sampled alternatives, their outcome model
+and continuation, the solver) on Boltzmann-toy tables of 2,000 to 10⁵ strokes, wall and CPU
+seconds and the cosine to the toy's true reward; RE sampled and MMS soft also through the
+brute-force path they replaced (k-NN continuation, the whole soft-margin program) on the
+same table, with the speed-up and both cosines, and the CPU-time ratio of each size to the
+previous one (target: 4× the strokes in ≤ 5× the time).
 
     python benchmarks/irl.py [--sizes 1000 10000 100000 1000000] [--reference-limit 10000]
+                             [--stroke-sizes 2000 8000 32000 100000] [--mms-reference-limit 32000]
 """
 
 from __future__ import annotations
@@ -35,7 +40,9 @@ import warnings
 import numpy as np
 from scipy.optimize import minimize
 
-from pingpong_irl import FitWarning, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL
+from pingpong_irl import FitWarning, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, reward_cosine
+from pingpong_irl.ballistics import launch_table
+from pingpong_irl.irl import ShotSampler, margins
 from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
 
 D = 20
@@ -174,20 +181,69 @@ def bench_mmg(n_expert: int, n_baseline: int, rng) -> dict:
             "fit_s": round(time.perf_counter() - start, 4), "solver": est.diagnostics_["solver"]}
 
 
-def bench_from_strokes(n_strokes: int) -> list[dict]:
-    """Time whole fits from stroke tables (Boltzmann toy: half expert, half novice strokes)."""
+FROM_STROKES = {
+    "re_sampled": lambda sampler: RelativeEntropyIRL(horizon=2, features=TOY_FEATURES, alternatives=sampler,
+                                                     random_state=0),
+    "re_players": lambda sampler: RelativeEntropyIRL(horizon=2, features=TOY_FEATURES, alternatives="players"),
+    "mms_soft": lambda sampler: MaxMarginStateIRL(horizon=2, features=TOY_FEATURES, alternatives=sampler,
+                                                  random_state=0),
+    "mms_source": lambda sampler: MaxMarginStateIRL(horizon=2, features=TOY_FEATURES, alternatives=sampler,
+                                                    variant="source", random_state=0),
+    "mmg": lambda sampler: MaxMarginGameIRL(horizon=2, features=TOY_FEATURES, alternatives=sampler, random_state=0),
+}
+"""The fits from stroke tables; ``sampler`` is the sampled-alternatives strategy (players fits ignore it)."""
+WITH_REFERENCE = ("re_sampled", "mms_soft")
+
+
+def timed_fit(make, sampler, toy, whole_program: bool = False) -> tuple[float, float, float]:
+    """Give (wall s, CPU s, cosine to the true reward) of one fit; ``whole_program`` solves soft margins whole."""
+    limit = margins.WORKING_SET_ROWS
+    margins.WORKING_SET_ROWS = 10**12 if whole_program else limit
+    try:
+        est = make(sampler)
+        wall, cpu = time.perf_counter(), time.process_time()
+        est.fit(toy.strokes, "expert", ["novice"])
+        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    finally:
+        margins.WORKING_SET_ROWS = limit
+    return wall, cpu, reward_cosine(toy.weights, est.raw_weights_, est.feature_scale_["std"])
+
+
+def bench_from_strokes(n_strokes: int, mms_reference_limit: int) -> list[dict]:
+    """Time whole fits from a Boltzmann-toy table (half expert, half novice strokes) at H = 2, with references.
+
+    The fits use the package's linear-cost paths (the quadratic continuation, the soft margin on a
+    working set). The reference of the sampled fits is the brute-force path they replaced, on the
+    same table: the k-NN continuation over up to 4,000 strokes and, for soft margins, the whole
+    program; the whole MMS program runs up to ``mms_reference_limit`` strokes.
+    """
     toy = boltzmann_toy(n_strokes // 2, random_state=0)
     rows = []
-    for name, est in (("re_sampled", RelativeEntropyIRL(horizon=2, features=TOY_FEATURES, random_state=0)),
-                      ("re_players", RelativeEntropyIRL(horizon=2, features=TOY_FEATURES, alternatives="players")),
-                      ("mms_source", MaxMarginStateIRL(horizon=2, features=TOY_FEATURES)),
-                      ("mms_soft", MaxMarginStateIRL(horizon=2, features=TOY_FEATURES, variant="soft")),
-                      ("mmg", MaxMarginGameIRL(horizon=2, features=TOY_FEATURES))):
-        start = time.perf_counter()
-        est.fit(toy.strokes, "expert", ["novice"])
-        rows.append({"method": name, "strokes": len(toy.strokes), "horizon": 2,
-                     "fit_s": round(time.perf_counter() - start, 3)})
+    for name, make in FROM_STROKES.items():
+        wall, cpu, cos = timed_fit(make, ShotSampler(), toy)
+        row = {"method": name, "strokes": len(toy.strokes), "horizon": 2, "fit_s": round(wall, 3),
+               "fit_cpu_s": round(cpu, 3), "cosine": round(cos, 4)}
+        if name in WITH_REFERENCE and (name != "mms_soft" or n_strokes <= mms_reference_limit):
+            ref_wall, ref_cpu, ref_cos = timed_fit(make, ShotSampler(continuation="neighbours"), toy,
+                                                   whole_program=True)
+            row.update(reference_s=round(ref_wall, 3), reference_cpu_s=round(ref_cpu, 3),
+                       reference_cosine=round(ref_cos, 4), speedup_vs_reference=round(ref_cpu / cpu, 2))
+        elif name in WITH_REFERENCE:
+            row["reference_skipped"] = f"whole soft-margin program above {mms_reference_limit} strokes"
+        rows.append(row)
     return rows
+
+
+def scaling(rows: list[dict]) -> list[dict]:
+    """Give, per method, the CPU-time ratio of each size to the previous one (with the size ratio)."""
+    out = []
+    for method in FROM_STROKES:
+        mine = sorted((r for r in rows if r["method"] == method), key=lambda r: r["strokes"])
+        for small, large in zip(mine, mine[1:], strict=False):
+            out.append({"method": method, "strokes": [small["strokes"], large["strokes"]],
+                        "size_ratio": round(large["strokes"] / small["strokes"], 2),
+                        "cpu_time_ratio": round(large["fit_cpu_s"] / small["fit_cpu_s"], 2)})
+    return out
 
 
 def main() -> None:
@@ -196,7 +252,9 @@ def main() -> None:
                         help="baseline windows per run (expert windows: a tenth)")
     parser.add_argument("--reference-limit", type=int, default=10_000,
                         help="largest baseline size at which the references run in full")
-    parser.add_argument("--stroke-sizes", type=int, nargs="*", default=[2_000, 8_000])
+    parser.add_argument("--stroke-sizes", type=int, nargs="*", default=[2_000, 8_000, 32_000, 100_000])
+    parser.add_argument("--mms-reference-limit", type=int, default=32_000,
+                        help="largest stroke table on which the whole soft-margin program runs as MMS's reference")
     args = parser.parse_args()
     warnings.simplefilter("ignore", FitWarning)
     rng = np.random.default_rng(0)
@@ -206,7 +264,8 @@ def main() -> None:
         runs.append(bench_re(n // 10, n, "sampled", args.reference_limit, rng))
         runs.append(bench_mms(min(n // 10, 10_000), n, args.reference_limit, rng))
         runs.append(bench_mmg(n // 10, n, rng))
-    strokes = [row for n in args.stroke_sizes for row in bench_from_strokes(n)]
+    launch_table()  # built once (and cached) before any fit is timed
+    strokes = [row for n in args.stroke_sizes for row in bench_from_strokes(n, args.mms_reference_limit)]
 
     def find(method, n_expert, n_baseline):
         return next((r for r in runs if r["method"] == method and r["expert_windows"] == n_expert
@@ -216,13 +275,18 @@ def main() -> None:
     mms_target = find("mms_source", 10_000, 100_000)
     print(json.dumps({
         "benchmark": "irl", "features": D, "state_dimensions": STATE_DIM, "runs": runs,
-        "from_strokes": strokes,
+        "from_strokes": strokes, "from_strokes_scaling": scaling(strokes),
         "targets": {
             "re_1e5_expert_1e6_baseline_under_10_s": None if re_target is None else re_target["fit_s"] < 10,
             "re_sampled_1e5_expert_1e6_candidates_under_10_s": (
                 None if find("re_sampled", 100_000, 1_000_000) is None
                 else find("re_sampled", 100_000, 1_000_000)["fit_s"] < 10),
             "mms_1e4_expert_1e5_baseline_under_20_s": None if mms_target is None else mms_target["fit_s"] < 20,
+            "re_sampled_from_1e5_strokes_h2_under_60_s": next(
+                (r["fit_s"] < 60 for r in strokes if r["method"] == "re_sampled" and r["strokes"] >= 100_000), None),
+            "from_strokes_4x_strokes_in_5x_cpu_time": (
+                None if not scaling(strokes) else all(s["cpu_time_ratio"] <= 1.25 * s["size_ratio"]
+                                                      for s in scaling(strokes) if s["size_ratio"] >= 3)),
         },
         "cores": os.cpu_count(), "python": platform.python_version(),
     }, indent=2))
