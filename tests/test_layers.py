@@ -13,8 +13,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "pingpong_irl"
 
 LAYERS = (
     ("errors",),  # shared by every layer: the exceptions,
-    ("_version", "fileio", "scenarios", "parameters"),  # the version, safe outputs, the built-in scenarios (data),
-    # the declarative parameter checks
+    ("_version", "fileio", "scenarios", "parameters", "parallel"),  # the version, safe outputs, the built-in
+    # scenarios (data), the declarative parameter checks, where parallel work runs (local or a Dask cluster)
     ("table",),
     ("strokes",),
     ("features", "windows", "players"),  # players: who plays in a stroke table (counts, handedness)

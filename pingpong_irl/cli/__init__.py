@@ -16,6 +16,7 @@ from importlib import import_module
 
 from .._version import __version__
 from ..errors import PingPongIRLError
+from ..parallel import SCHEDULER_ENV, on_cluster, scheduler_address
 from .options import EXIT_DATA, EXIT_OK, EXIT_USAGE
 
 COMMANDS = (
@@ -40,7 +41,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
     try:
-        return int(args.run(args) or EXIT_OK)
+        with on_cluster(*_scheduler(args)):
+            return int(args.run(args) or EXIT_OK)
     except PingPongIRLError as exc:
         if args.debug:
             raise
@@ -55,6 +57,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("pingpong-irl: interrupted; no output was written.", file=sys.stderr)
         return 130
+
+
+def _scheduler(args: argparse.Namespace) -> tuple[str | None, str]:
+    """Give the scheduler a command that fans out work runs on (None: local) and where it was named."""
+    if not hasattr(args, "scheduler"):
+        return None, "--scheduler"
+    return scheduler_address(args.scheduler), "--scheduler" if args.scheduler else SCHEDULER_ENV
 
 
 def build_parser() -> argparse.ArgumentParser:

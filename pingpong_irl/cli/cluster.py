@@ -39,7 +39,7 @@ def add(commands) -> None:
                      help="em: the number of clusters (default: chosen by BIC up to 6)")
     sub.add_argument("--seed", type=non_negative_int, default=0, help="random seed (default 0)")
     sub.add_argument("--json", required=True, metavar="OUT", help="output JSON file")
-    common(sub)
+    common(sub, scheduler=True)
     sub.set_defaults(run=run, parser=sub)
 
 

@@ -10,8 +10,12 @@ from pathlib import Path
 EXIT_OK, EXIT_DATA, EXIT_USAGE = 0, 1, 2
 
 
-def common(sub: argparse.ArgumentParser, *, output: bool = True) -> None:
-    """Add the options every subcommand shares."""
+def common(sub: argparse.ArgumentParser, *, output: bool = True, scheduler: bool = False) -> None:
+    """Add the options every subcommand shares (``scheduler``: ``--scheduler``, for commands that fan out work)."""
+    if scheduler:
+        sub.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                         help="run the parallel work on the Dask cluster of this scheduler (default: "
+                              "$PINGPONG_IRL_SCHEDULER, else local processes); needs the 'dask' extra")
     if output:
         sub.add_argument("--force", action="store_true", help="replace outputs that exist")
     sub.add_argument("--quiet", action="store_true", help="no progress bars or summary")

@@ -34,8 +34,9 @@ def add(commands) -> None:
     sub.add_argument("--bootstrap", type=non_negative_int, default=50, metavar="N",
                      help="rally resamples for the weights' intervals (default 50; 0: no intervals)")
     sub.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    sub.add_argument("--n-jobs", type=int, default=None, metavar="N", help="parallel bootstrap workers")
-    common(sub)
+    sub.add_argument("--n-jobs", type=int, default=None, metavar="N",
+                     help="parallel workers (per-player fits, bootstraps)")
+    common(sub, scheduler=True)
     sub.set_defaults(run=run)
 
 

@@ -25,7 +25,7 @@ def add(commands) -> None:
     sub.add_argument("--seed", type=non_negative_int, default=None, help="override the scenario's seed")
     sub.add_argument("--jobs", type=positive_int, default=1, metavar="N", help="parallel processes (default 1)")
     sub.add_argument("--json", metavar="PATH", help="write a run summary as JSON")
-    common(sub)
+    common(sub, scheduler=True)
     sub.set_defaults(run=run)
 
 

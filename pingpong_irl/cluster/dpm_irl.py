@@ -21,7 +21,7 @@ import warnings
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
+from joblib import delayed
 from scipy.optimize import linear_sum_assignment
 from scipy.special import logsumexp
 from sklearn.base import BaseEstimator
@@ -29,6 +29,7 @@ from sklearn.utils.validation import check_is_fitted
 from threadpoolctl import threadpool_limits
 
 from ..errors import FitError, FitWarning
+from ..parallel import runner
 from .crp import cluster_count_distribution
 from .likelihood import PlayerLikelihood, laplace_proposals
 from .metrics import split_rhat
@@ -84,8 +85,8 @@ class DPMIRL(BaseEstimator):
                                        else int(self.random_state.integers(2**63))).spawn(int(self.n_chains))
         show = sys.stderr.isatty() if self.progress is None else bool(self.progress)
         jobs = self.n_jobs if self.n_jobs is not None else min(int(self.n_chains), 2)
-        traces = Parallel(n_jobs=jobs)(delayed(run_chain)(likelihood, modes, chol, settings, seed, show, c)
-                                       for c, seed in enumerate(seeds))
+        traces = runner(jobs)(delayed(run_chain)(likelihood, modes, chol, settings, seed, show, c)
+                              for c, seed in enumerate(seeds))
         self.traces_ = traces
         with threadpool_limits(limits=1, user_api="blas"):
             self.result_ = _summarise(traces, likelihood, sets, settings, self.get_params(deep=False))

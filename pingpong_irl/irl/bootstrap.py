@@ -15,7 +15,9 @@ import warnings
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
+from joblib import delayed
+
+from ..parallel import runner
 
 CI_LEVEL = 0.95
 """Coverage of the reported percentile intervals."""
@@ -28,7 +30,7 @@ def bootstrap_weights(estimator, problem, n_resamples: int, rng: np.random.Gener
     ``problem`` has ``resample(rng)``; ``estimator._solve(problem, rng)`` solves it.
     """
     seeds = np.random.SeedSequence(int(rng.integers(2**63))).spawn(int(n_resamples))
-    rows = Parallel(n_jobs=n_jobs)(delayed(_one_replicate)(estimator, problem, seed) for seed in seeds)
+    rows = runner(n_jobs)(delayed(_one_replicate)(estimator, problem, seed) for seed in seeds)
     return np.stack(rows)
 
 

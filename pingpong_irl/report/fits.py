@@ -13,8 +13,10 @@ import warnings
 from collections.abc import Callable, Sequence
 
 import pandas as pd
+from joblib import delayed
 
 from ..errors import FitError, ReportError
+from ..parallel import runner
 
 MIN_STROKES = 30
 """A player who hit fewer strokes is not fitted (the report says so)."""
@@ -42,8 +44,6 @@ def fit_players(strokes: pd.DataFrame, players: Sequence[str] | None = None, *, 
     ``players`` defaults to every hitter; those with fewer than :data:`MIN_STROKES`
     strokes are not fitted.
     """
-    from ..irl import RelativeEntropyIRL
-
     counts = strokes["hitter"].astype(str).value_counts()
     chosen = sorted(counts.index) if players is None else list(players)
     fits, not_fitted = {}, {}
@@ -53,14 +53,27 @@ def fit_players(strokes: pd.DataFrame, players: Sequence[str] | None = None, *, 
             not_fitted[player] = f"{counts.get(player, 0)} strokes, fewer than {MIN_STROKES}"
         else:
             todo.append(player)
-    for player in (progress(todo) if progress else todo):
-        estimator = RelativeEntropyIRL(horizon=horizon, bootstrap=bootstrap, random_state=random_state,
-                                       n_jobs=n_jobs)
-        try:
-            fits[player] = _quiet_fit(estimator, strokes, [player], None)
-        except FitError as exc:
-            not_fitted[player] = str(exc).rstrip(".")
+    # One task per player (bootstraps inside run serially): the fits are seeded, so where they run does not matter.
+    outcomes = runner(n_jobs)(delayed(_player_fit)(strokes, player, horizon, bootstrap, random_state)
+                              for player in (progress(todo) if progress else todo))
+    for player, (fit, reason) in zip(todo, outcomes, strict=True):
+        if fit is not None:
+            fits[player] = fit
+        else:
+            not_fitted[player] = reason
     return fits, not_fitted
+
+
+def _player_fit(strokes: pd.DataFrame, player: str, horizon: int, bootstrap: int,
+                random_state: int) -> tuple[dict | None, str | None]:
+    """Give (the fit of ``player`` alone, None) or (None, why it could not be made)."""
+    from ..irl import RelativeEntropyIRL
+
+    estimator = RelativeEntropyIRL(horizon=horizon, bootstrap=bootstrap, random_state=random_state, n_jobs=1)
+    try:
+        return _quiet_fit(estimator, strokes, [player], None), None
+    except FitError as exc:
+        return None, str(exc).rstrip(".")
 
 
 def fit_groups(strokes: pd.DataFrame, experts: Sequence[str], novices: Sequence[str] | None = None, *,

@@ -13,10 +13,11 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
+from joblib import delayed
 
 from .._version import __version__
 from ..features import FEATURE_NAMES
+from ..parallel import runner
 from ..strokes import validate_strokes
 from .physics import PhysicsSettings
 from .rally import play_rally
@@ -82,8 +83,8 @@ def simulate(scenario: Scenario, *, seed: int | None = None, n_jobs: int = 1, tr
     scenario = scenario.with_seed(seed)
     tasks = [(m, start, min(start + CHUNK, match.rallies))
              for m, match in enumerate(scenario.matches) for start in range(0, match.rallies, CHUNK)]
-    runner = Parallel(n_jobs=n_jobs, return_as="generator")
-    results = runner(delayed(_play_chunk)(scenario, m, first, last, tracks) for m, first, last in tasks)
+    results = runner(n_jobs, return_as="generator")(delayed(_play_chunk)(scenario, m, first, last, tracks)
+                                                    for m, first, last in tasks)
     if progress:
         from tqdm import tqdm
 

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
+from joblib import delayed
 from sklearn.base import clone
 from sklearn.metrics import roc_auc_score
 
@@ -33,6 +33,7 @@ from ..errors import FitError
 from ..irl import RelativeEntropyIRL, make_estimator
 from ..irl.bootstrap import group_mean_interval
 from ..irl.data import player_list, resolve_players
+from ..parallel import runner
 from ..strokes import rally_codes, validate_strokes
 
 FUTURE_PROXIES = ("opp_distance", "opp_motion", "edge_side", "elbow_distance")
@@ -119,9 +120,8 @@ def compare_horizons(strokes: pd.DataFrame, experts, baseline=None, *, method: s
     horizons = list(range(1, int(max_horizon) + 1))
     sets = {"full": full, "horizon_test": test}
     jobs = [(name, h) for name in sets for h in horizons]
-    runs = Parallel(n_jobs=n_jobs)(delayed(_one_horizon)(table, experts, baseline, method, h, sets[name],
-                                                         random_state)
-                                   for name, h in (progress(jobs) if progress else jobs))
+    runs = runner(n_jobs)(delayed(_one_horizon)(table, experts, baseline, method, h, sets[name], random_state)
+                          for name, h in (progress(jobs) if progress else jobs))
     results = {}
     for name in sets:
         per_horizon = {h: run for (n, h), run in zip(jobs, runs, strict=True) if n == name}
