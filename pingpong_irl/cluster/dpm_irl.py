@@ -21,12 +21,13 @@ import warnings
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
+from joblib import delayed
 from scipy.optimize import linear_sum_assignment
 from scipy.special import logsumexp
 from threadpoolctl import threadpool_limits
 
 from ..errors import FitError, FitWarning, ParameterError
+from ..parallel import runner
 from ..parameters import float_dtype, positive, positive_or_none
 from .base import ClusterEstimator
 from .crp import cluster_count_distribution
@@ -103,8 +104,8 @@ class DPMIRL(ClusterEstimator):
                                        else int(self.random_state.integers(2**63))).spawn(int(self.n_chains))
         show = sys.stderr.isatty() if self.progress is None else bool(self.progress)
         jobs = self.n_jobs if self.n_jobs is not None else min(int(self.n_chains), 2)
-        traces = Parallel(n_jobs=jobs)(delayed(run_chain)(likelihood, modes, chol, settings, seed, show, c)
-                                       for c, seed in enumerate(seeds))
+        traces = runner(jobs)(delayed(run_chain)(likelihood, modes, chol, settings, seed, show, c)
+                              for c, seed in enumerate(seeds))
         self.traces_ = traces
         with threadpool_limits(limits=1, user_api="blas"):
             return self._keep(_summarise(traces, likelihood, sets, settings, self.get_params(deep=False)))
