@@ -6,12 +6,20 @@ import warnings
 import numpy as np
 import pandas as pd
 import pytest
+from sklearn.base import BaseEstimator
 
 from pingpong_irl import FitWarning, RelativeEntropyIRL
 from pingpong_irl.cli import main
 from pingpong_irl.irl import ShotSampler
 from pingpong_irl.strokes import validate_strokes, write_strokes
-from pingpong_irl.studies.horizons import FUTURE_PROXIES, _decide, compare_horizons, held_out_log_likelihood
+from pingpong_irl.studies import horizons
+from pingpong_irl.studies.horizons import (
+    FUTURE_PROXIES,
+    HorizonStudy,
+    _decide,
+    compare_horizons,
+    held_out_log_likelihood,
+)
 from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
 
 
@@ -101,3 +109,58 @@ def test_bad_arguments_are_refused(toy):
         compare_horizons(toy, ["expert"], max_horizon=1)
     with pytest.raises(Exception, match="method"):
         compare_horizons(toy, ["expert"], method="svm")
+
+
+def test_the_study_dictionary_has_the_documented_shape():
+    rng = np.random.default_rng(3)
+    rallies = np.repeat(np.arange(150), 4)
+    base = rng.normal(-3.0, 1.0, len(rallies))
+    cells = _cells({1: base + 0.4, 2: base, 3: base - 0.1}, rallies)
+    sets = {"full": _decide(cells, None, 0), "horizon_test": _decide(cells, ("ball_speed",), 0)}
+    result = json.loads(json.dumps(HorizonStudy(("expert",), ("other",), "re", sets).to_dict()))
+    assert result["best_horizon"] == 1
+    assert [row["horizon"] for row in result["by_horizon"]] == [1, 2, 3]
+    for row in result["by_horizon"]:
+        assert set(row) >= {"horizon", "heldout_loglik", "heldout_loglik_ci", "reward_difference", "auc"}
+        low, high = row["heldout_loglik_ci"]
+        assert low <= row["heldout_loglik"] <= high
+    assert set(result["feature_sets"]) == {"full", "horizon_test"}
+    assert result["feature_sets"]["horizon_test"]["features"] == ["ball_speed"]
+    assert "rule" in result["diagnostics"] and "fit_warnings" in result["diagnostics"]
+
+
+def test_a_fit_warning_in_a_horizon_cell_is_recorded_not_printed(monkeypatch):
+    def cell(*args):
+        for _ in range(2):
+            warnings.warn("RE: every weight is 0.", FitWarning, stacklevel=1)
+        return {"log_likelihood": pd.Series([-1.0])}
+
+    monkeypatch.setattr(horizons, "_horizon_cell", cell)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # any warning that escaped would fail the test
+        out = horizons._one_horizon(None, ["expert"], [], "re", 2, None, 0)
+    assert out["fit_warnings"] == [{"message": "RE: every weight is 0.", "count": 2}]
+
+
+def test_a_held_out_player_never_enters_its_own_auc_fit():
+    seen = []
+
+    class Recorder(BaseEstimator):
+        """Records who the fit saw; scores every stroke by its speed (experts hit harder)."""
+
+        def __init__(self, horizon=1):
+            self.horizon = horizon
+
+        def fit(self, strokes, experts, baseline=None):
+            seen.append((set(strokes["hitter"].astype(str)), set(experts), set(baseline or ())))
+            return self
+
+        def reward(self, strokes):
+            return pd.Series(strokes["vx"].abs().to_numpy(), index=strokes.index)
+
+    players = ["e1", "e2", "n1", "n2"]
+    strokes = pd.DataFrame({"hitter": np.repeat(players, 5), "vx": np.repeat([20.0, 19.0, 8.0, 9.0], 5)})
+    auc = horizons._held_out_auc(strokes, ["e1", "e2"], ["n1", "n2"], Recorder())
+    assert auc == 1.0 and len(seen) == len(players)
+    for player, (hitters, experts, baseline) in zip(players, seen, strict=True):
+        assert player not in hitters | experts | baseline

@@ -20,6 +20,7 @@ planning does). The study's ``best_horizon`` is the horizon-test set's.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -29,7 +30,7 @@ from joblib import delayed
 from sklearn.base import clone
 from sklearn.metrics import roc_auc_score
 
-from ..errors import FitError
+from ..errors import FitError, FitWarning
 from ..irl import RelativeEntropyIRL, make_estimator
 from ..irl.bootstrap import group_mean_interval
 from ..irl.data import player_list, resolve_players
@@ -158,6 +159,25 @@ def held_out_log_likelihood(strokes: pd.DataFrame, experts, horizon: int, featur
 
 
 def _one_horizon(strokes, experts, baseline, method, horizon, features, random_state) -> dict:
+    """Give one (feature set, horizon) cell of the study, its fits' warnings recorded rather than printed.
+
+    The cell runs in a worker process, where a warning would go straight to the worker's
+    stderr; the study keeps each distinct message, with a count, in its diagnostics.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", FitWarning)
+        cell = _horizon_cell(strokes, experts, baseline, method, horizon, features, random_state)
+    counts: dict[str, int] = {}
+    for w in caught:
+        if issubclass(w.category, FitWarning):
+            counts[str(w.message)] = counts.get(str(w.message), 0) + 1
+        else:  # not the fits' own: pass it on as it came
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    cell["fit_warnings"] = [{"message": m, "count": c} for m, c in counts.items()]
+    return cell
+
+
+def _horizon_cell(strokes, experts, baseline, method, horizon, features, random_state) -> dict:
     """Give one (feature set, horizon) cell of the study: held-out scores, reward difference, AUC."""
     ll = held_out_log_likelihood(strokes, experts, horizon, features, random_state=random_state)
     params = {"horizon": horizon, "features": None if features is None else list(features),
@@ -218,7 +238,9 @@ def _decide(per_horizon: dict[int, dict], features, random_state: int) -> Horizo
     else:
         reason = f"H = {best} explains held-out shots best, and its lead over every other horizon is clear"
         pick = best
-    return HorizonComparison(features, rows, pick, reason, {"held_out_strokes": int(len(frame))})
+    warned = {f"H{h}": run.get("fit_warnings", []) for h, run in per_horizon.items() if run.get("fit_warnings")}
+    return HorizonComparison(features, rows, pick, reason, {"held_out_strokes": int(len(frame)),
+                                                            "fit_warnings": warned})
 
 
 def _rallies_of(frame: pd.DataFrame, run: dict) -> np.ndarray:
