@@ -8,7 +8,7 @@ future value), the rate at which the true horizon is picked, the rate of confide
 picks and the rate of "not distinguishable", overall and per true horizon, and every
 player's verdict.
 
-    python benchmarks/horizons.py [--seeds 5] [--rallies 200] [--jobs 1]
+    python benchmarks/horizons.py [--seeds 5] [--rallies N] [--jobs 1]
 """
 
 from __future__ import annotations
@@ -24,16 +24,23 @@ from joblib import Parallel, delayed
 
 from pingpong_irl.sim import builtin_scenario, simulate
 from pingpong_irl.studies.horizons import compare_horizons
+from pingpong_irl.studies.simulation_cache import cached_simulation
 
 TWINS = {1: "twin_h1", 2: "twin_h2", 3: "twin_h3"}
 """The twin playing each true horizon."""
 
 
-def one_seed(seed: int, rallies: int, max_horizon: int) -> list[dict]:
-    """Simulate the twins at ``seed`` and run the horizon study on each; give one verdict per twin."""
-    scenario = builtin_scenario("twins")
-    scenario = replace(scenario, matches=tuple(replace(m, rallies=rallies) for m in scenario.matches))
-    strokes = simulate(scenario, seed=seed).strokes
+def one_seed(seed: int, rallies: int | None, max_horizon: int) -> list[dict]:
+    """Simulate the twins at ``seed`` and run the horizon study on each; give one verdict per twin.
+
+    With ``rallies`` None the scenario is played as written (and kept in the simulation cache).
+    """
+    if rallies is None:
+        strokes = cached_simulation("twins", seed=seed)[0].strokes
+    else:
+        scenario = builtin_scenario("twins")
+        scenario = replace(scenario, matches=tuple(replace(m, rallies=rallies) for m in scenario.matches))
+        strokes = simulate(scenario, seed=seed).strokes
     verdicts = []
     for truth, player in TWINS.items():
         begin = time.process_time()
@@ -41,8 +48,10 @@ def one_seed(seed: int, rallies: int, max_horizon: int) -> list[dict]:
                                  random_state=seed)
         picks = {name: c.best_horizon for name, c in study.feature_sets.items()}
         loglik = {name: [round(r["heldout_loglik"], 4) for r in c.by_horizon] for name, c in study.feature_sets.items()}
+        leads = {name: [None if r["lead_of_best_ci"] is None else [round(v, 4) for v in r["lead_of_best_ci"]]
+                        for r in c.by_horizon] for name, c in study.feature_sets.items()}
         verdicts.append({"seed": seed, "player": player, "true_horizon": truth, "picks": picks,
-                         "heldout_loglik": loglik,
+                         "heldout_loglik": loglik, "lead_of_best_ci": leads,
                          "strokes": int((strokes["hitter"].astype(str) == player).sum()),
                          "cpu_s": round(time.process_time() - begin, 1)})
     return verdicts
@@ -60,7 +69,7 @@ def rates(verdicts: list[dict], feature_set: str) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
-    parser.add_argument("--rallies", type=int, default=200)
+    parser.add_argument("--rallies", type=int, default=None, help="rallies per twin (default: as twins.toml)")
     parser.add_argument("--max-horizon", type=int, default=3)
     parser.add_argument("--jobs", type=int, default=1)
     args = parser.parse_args()

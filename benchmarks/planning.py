@@ -77,7 +77,8 @@ class OracleLog:
                                                        receiver, rng, n_lookahead)
                     logits = np.where(usable & np.isfinite(values), hitter.rationality * values, -np.inf)
                     top = logits.max()
-                    row[h] = float(logits[choice.index] - top - np.log(np.exp(logits - top).sum()))
+                    row[h] = (float(logits[choice.index] - top - np.log(np.exp(logits - top).sum()))
+                              if np.isfinite(top) else -np.inf)  # no candidate this horizon can value: dropped
                 self.rows.append(row)
             return choice
 

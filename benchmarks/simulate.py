@@ -8,7 +8,8 @@ Prints JSON:
   the receiver's stance line), strokes per CPU second;
 * ``bare_pymunk``: the bare pymunk step rate for those flights' own step schedules, the
   ceiling any pymunk engine could reach;
-* ``parallel``: wall-clock speed-up of ``n_jobs=2`` over one process on the same scenario.
+* ``parallel``: wall-clock speed-up of ``n_jobs=2`` over one process on the same scenario,
+  and whether both give the same strokes (the output depends on the seed alone).
 
     python benchmarks/simulate.py [--rallies 60] [--parallel-rallies 600]
 """
@@ -16,6 +17,7 @@ Prints JSON:
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import sys
@@ -23,6 +25,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from pingpong_irl.ballistics import launch_table
 from pingpong_irl.sim import BallState, PhysicsSettings, fly, parse_scenario, simulate
@@ -68,14 +71,21 @@ def physics_only(strokes) -> dict:
 
 
 def parallel_speedup(rallies: int) -> dict:
-    """Give the wall-clock times of one and two processes on the same H = 2 scenario."""
-    times = {}
+    """Give the wall-clock times of one and two processes on the same H = 2 scenario, and whether they agree.
+
+    Both runs use the same seed; their stroke tables must be identical, value for value
+    (the simulator's output depends on the seed only, not on how many processes play it).
+    """
+    times, tables = {}, {}
     for jobs in (1, 2):
         begin = time.perf_counter()
-        simulate(scenario(2, rallies), n_jobs=jobs)
+        tables[jobs] = simulate(scenario(2, rallies), n_jobs=jobs).strokes
         times[jobs] = time.perf_counter() - begin
+    digests = {jobs: hashlib.sha256(pd.util.hash_pandas_object(t, index=True).to_numpy().tobytes()).hexdigest()[:16]
+               for jobs, t in tables.items()}
     return {"one_process_s": round(times[1], 2), "two_processes_s": round(times[2], 2),
-            "speedup": round(times[1] / times[2], 2)}
+            "speedup": round(times[1] / times[2], 2), "strokes": len(tables[1]),
+            "same_output_for_1_and_2_jobs": bool(tables[1].equals(tables[2])), "output_sha256": digests}
 
 
 def main() -> None:
