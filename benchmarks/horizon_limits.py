@@ -10,6 +10,8 @@ shots, predicted from:
 
 * ``table_quadratic``: the estimator's own inputs (the stroke's state columns and its shot:
   bounce x, y, speed, elevation) in a quadratic ridge regression, as the continuation does;
+* ``table_neighbours``: the same inputs, the mean over the player's own returned shots in the
+  most similar (state, shot) (k-NN, k = √m, the continuation's reference model);
 * ``table_boosted``: the same inputs, gradient-boosted trees (any smooth function of them);
 * ``receiver_comfort``: the simulator's truth of how comfortable the receiver was on its
   return (the ``comfort`` column, which no recording holds), boosted;
@@ -29,9 +31,11 @@ import pandas as pd
 from sklearn.ensemble import HistGradientBoostingRegressor
 from sklearn.linear_model import RidgeCV
 from sklearn.model_selection import GroupKFold, cross_val_predict
+from sklearn.neighbors import KNeighborsRegressor
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import PolynomialFeatures, StandardScaler
 
+from pingpong_irl.irl.continuation import default_neighbors
 from pingpong_irl.irl.states import stroke_states
 from pingpong_irl.studies.simulation_cache import cached_simulation
 from pingpong_irl.table import hitter_side_sign
@@ -78,6 +82,8 @@ def limits(table: pd.DataFrame) -> dict:
     boosted = HistGradientBoostingRegressor(max_iter=200, learning_rate=0.05, random_state=0)
     out = {"shots": int(len(y)), "next_winner_rate": round(float(y.mean()), 3)}
     out["table_quadratic"] = round(r2(y, cross_val_predict(quadratic, inputs, y, groups=groups, cv=folds)), 3)
+    neighbours = make_pipeline(StandardScaler(), KNeighborsRegressor(n_neighbors=default_neighbors(len(y))))
+    out["table_neighbours"] = round(r2(y, cross_val_predict(neighbours, inputs, y, groups=groups, cv=folds)), 3)
     out["table_boosted"] = round(r2(y, cross_val_predict(boosted, inputs, y, groups=groups, cv=folds)), 3)
     comfort = table[["receiver_comfort"]].fillna(1.0)
     out["receiver_comfort"] = round(r2(y, cross_val_predict(boosted, comfort, y, groups=groups, cv=folds)), 3)

@@ -10,7 +10,9 @@ random streams (common random numbers). Prints JSON with, per scenario:
   (placement cell × speed bin, failed balls a cell of their own, add-half smoothing);
 * ``setup_share``: share of the subject's returned balls that leave the receiver
   uncomfortable (comfort < 0.6 on its return), and the subject's winner rate on its next
-  shot after one and after any other returned ball;
+  shot after one and after any other returned ball; the winner and error rates of its fast
+  shots from low balls (≥ 15 m/s from below 0.3 m, tries for a winner straight away) and of
+  its other shots from low balls;
 * ``mean_rally_length`` (strokes) and the planner's speed (strokes per CPU second);
 * ``oracle_separation``: how well the simulator's own planner tells the twins apart, the
   ceiling of any horizon estimate: per twin, the mean per-shot log-likelihood lead of its
@@ -39,6 +41,10 @@ SUBJECTS = {"twins": ("twin_h1", "opponent"), "paper": ("expert_1", "opponent")}
 """Subject and opponent of each scenario; the subject's own horizon is replaced by 1, 2 and 3."""
 SETUP_COMFORT = 0.6
 """A returned ball that leaves the receiver below this comfort counts as a set-up."""
+FAST_SHOT = 15.0
+"""A shot from a low ball at least this fast [m/s] counts as a try for a winner straight away."""
+LOW_BALL = 0.3
+"""Hit height [m] over the table below which a ball is low (no set-up made it sit up)."""
 SPEED_BINS = (10.0, 15.0, 20.0)
 """Edges [m/s] of the speed bins of the shot distribution."""
 
@@ -149,10 +155,19 @@ def setups(strokes: pd.DataFrame, subject: str) -> dict:
     setup = returned & (comfort_next < SETUP_COMFORT)
     next_winner = same2 & (outcome2 == "winner")
     after = lambda mask: float(next_winner[mask].mean()) if mask.any() else None  # noqa: E731
+    outcome = frame["outcome"].astype(str).to_numpy()
+    speed = np.sqrt(frame["vx"] ** 2 + frame["vy"] ** 2 + frame["vz"] ** 2).to_numpy()
+    low = frame["hit_z"].to_numpy() < LOW_BALL
+    fast = own & low & (speed >= FAST_SHOT)
+    rate = lambda mask, what: float(np.isin(outcome[mask], what).mean()) if mask.any() else None  # noqa: E731
     return {"share": float(setup.sum() / max(returned.sum(), 1)),
             "next_shot_winner_after_setup": after(setup), "next_shot_winner_otherwise": after(returned & ~setup),
             "subject_winner_rate": float((frame["outcome"].astype(str).to_numpy()[own] == "winner").mean()),
-            "subject_error_rate": float(np.isin(frame["outcome"].astype(str).to_numpy()[own], ["net", "out"]).mean())}
+            "subject_error_rate": float(np.isin(frame["outcome"].astype(str).to_numpy()[own], ["net", "out"]).mean()),
+            "fast_share": float(fast.sum() / max(own.sum(), 1)),
+            "fast": {"winner_rate": rate(fast, ["winner"]), "error_rate": rate(fast, ["net", "out"])},
+            "other_from_low": {"winner_rate": rate(own & low & ~fast, ["winner"]),
+                               "error_rate": rate(own & low & ~fast, ["net", "out"])}}
 
 
 def study(name: str, rallies: int, seed: int) -> dict:
