@@ -39,7 +39,8 @@ def planning_rows(runs: dict[str, dict]) -> str:
         won = " / ".join(f"{s['points_per_100'][f'H{h}']:.1f}" for h in (1, 2, 3))
         length = " / ".join(f"{s['mean_rally_length'][f'H{h}']:.2f}" for h in (1, 2, 3))
         share = " / ".join(f"{100 * s['setup_share'][f'H{h}']['share']:.1f} %" for h in (1, 2, 3))
-        lines.append(f"| {name} ({s['subject']}) | {s['rallies_per_horizon']} | {won} | "
+        label = f"{name.split('_')[0]} ({s['subject']}), seed {s['seed']}"
+        lines.append(f"| {label} | {s['rallies_per_horizon']} | {won} | "
                      f"{interval(s['gain_per_100']['H2'])} | {interval(s['gain_per_100']['H3'])} | {length} | "
                      f"{s['kl_nats']['H3_vs_H1']:.3f} | {share} |")
     return "\n".join(lines)
@@ -48,13 +49,18 @@ def planning_rows(runs: dict[str, dict]) -> str:
 def setup_rows(runs: dict[str, dict]) -> str:
     """Give the table of what a set-up buys and how often the subject wins or fails straight away."""
     lines = ["| scenario | H | next shot a winner after a set-up | after any other returned ball | "
-             "subject's shots that are winners | subject's shots that fail |", "|---|---|---|---|---|---|"]
+             "subject's shots that are winners | subject's shots that fail | fast shots from low balls | "
+             "their winners / errors | other shots from low balls: winners / errors |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for name, s in runs.items():
         for h in (1, 2, 3):
             e = s["setup_share"][f"H{h}"]
+            fast, other = e.get("fast", {}), e.get("other_from_low", {})
             lines.append(f"| {name} | {h} | {100 * e['next_shot_winner_after_setup']:.1f} % | "
                          f"{100 * e['next_shot_winner_otherwise']:.1f} % | {100 * e['subject_winner_rate']:.1f} % | "
-                         f"{100 * e['subject_error_rate']:.1f} % |")
+                         f"{100 * e['subject_error_rate']:.1f} % | {_pct(e.get('fast_share'))} | "
+                         f"{_pct(fast.get('winner_rate'))} / {_pct(fast.get('error_rate'))} | "
+                         f"{_pct(other.get('winner_rate'))} / {_pct(other.get('error_rate'))} |")
     return "\n".join(lines)
 
 
@@ -121,17 +127,28 @@ def twins_pick(result: dict, truth: int) -> str:
     return f"{hits} of {len(own)}"
 
 
+def _pct(value) -> str:
+    return "—" if value is None else f"{100 * value:.1f} %"
+
+
 def mark(ok: bool) -> str:
     return "met" if ok else "**not met**"
 
 
 def slots(results: Path) -> dict[str, str]:
     """Give every figure the page's prose refers to."""
-    runs = {name: load(results, f"planning_{name}.json") for name in ("twins", "paper")}
-    runs = {n: r["scenarios"][n] for n, r in runs.items() if r is not None}
+    everything = {}
+    for path in sorted(results.glob("planning_*.json"), reverse=True):  # planning_<scenario>[_<replicate>].json
+        scenario = path.stem.split("_")[1]
+        everything[path.stem.removeprefix("planning_")] = load(results, path.name)["scenarios"][scenario]
+    runs = {n: r for n, r in everything.items() if n in ("twins", "paper")}
     speed, study = load(results, "simulate.json"), load(results, "horizons.json")
     limit = load(results, "horizon_limits.json")
-    out = {"planning_table": planning_rows(runs), "setup_table": setup_rows(runs), "oracle_table": oracle_rows(runs)}
+    out = {"planning_table": planning_rows(everything), "setup_table": setup_rows(runs),
+           "oracle_table": oracle_rows(runs)}
+    replicates = [f"`python benchmarks/planning.py --rallies {r['rallies_per_horizon']} --seed {r['seed']} "
+                  f"--scenarios {n.split('_')[0]}`" for n, r in everything.items() if n not in runs]
+    out["replicates"] = (" Replicates on other seeds: " + ", ".join(replicates) + ".") if replicates else ""
     if limit is not None:
         out["limits_table"] = limits_rows(limit)
         seeds = " ".join(limit["r2_of_next_shot_winner"])
