@@ -138,7 +138,8 @@ def mark(ok: bool) -> str:
 def slots(results: Path) -> dict[str, str]:
     """Give every figure the page's prose refers to."""
     everything = {}
-    for path in sorted(results.glob("planning_*.json"), reverse=True):  # planning_<scenario>[_<replicate>].json
+    twins_first = lambda p: (not p.stem.startswith("planning_twins"), p.stem)  # noqa: E731
+    for path in sorted(results.glob("planning_*.json"), key=twins_first):  # planning_<scenario>[_<replicate>].json
         scenario = path.stem.split("_")[1]
         everything[path.stem.removeprefix("planning_")] = load(results, path.name)["scenarios"][scenario]
     runs = {n: r for n, r in everything.items() if n in ("twins", "paper")}
