@@ -120,6 +120,19 @@ def limits_rows(result: dict) -> str:
     return "\n".join(lines)
 
 
+def lead_rows(result: dict) -> str:
+    """Give, per true horizon and feature set, the held-out lead of H = 1 over the longest horizon (mean, range)."""
+    lines = ["| true H | feature set | lead of H = 1 over H = 3 [nats per shot]: mean (min … max over seeds) |",
+             "|---|---|---|"]
+    for truth in (1, 2, 3):
+        for name in ("full", "horizon_test"):
+            leads = [v["heldout_loglik"][name][0] - v["heldout_loglik"][name][-1] for v in result["verdicts"]
+                     if v["true_horizon"] == truth]
+            lines.append(f"| {truth} | {name} | {sum(leads) / len(leads):+.4f} ({min(leads):+.4f} … "
+                         f"{max(leads):+.4f}) |")
+    return "\n".join(lines)
+
+
 def twins_pick(result: dict, truth: int) -> str:
     """Give how often the horizon-test study picks ``truth`` for the twin that plays it."""
     own = [v for v in result["verdicts"] if v["true_horizon"] == truth]
@@ -181,6 +194,7 @@ def slots(results: Path) -> dict[str, str]:
         full = study["rates"]["full"]["overall"]
         out["horizon_table"] = horizon_rows(study)
         out["verdict_table"] = verdict_rows(study)
+        out["lead_table"] = lead_rows(study)
         out["truth_target"] = mark(min(test["truth_picked"], full["truth_picked"]) >= 0.8)
         out["wrong_target"] = mark(max(test["confident_wrong"], full["confident_wrong"]) <= 0.05)
         out["twin1_pick"], out["twin3_pick"] = twins_pick(study, 1), twins_pick(study, 3)
