@@ -163,6 +163,9 @@ def slots(results: Path) -> dict[str, str]:
     replicates = [f"`python benchmarks/planning.py --rallies {r['rallies_per_horizon']} --seed {r['seed']} "
                   f"--scenarios {n.split('_')[0]}`" for n, r in everything.items() if n not in runs]
     out["replicates"] = (" Replicates on other seeds: " + ", ".join(replicates) + ".") if replicates else ""
+    again = [f"seed {r['seed']}: {interval(r['gain_per_100']['H3'])}, H = 2 {interval(r['gain_per_100']['H2'])}"
+             for n, r in everything.items() if n not in runs and n.startswith("twins")]
+    out["twins_replicates"] = f" (replicate {'; '.join(again)})" if again else ""
     if limit is not None:
         out["limits_table"] = limits_rows(limit)
         seeds = " ".join(limit["r2_of_next_shot_winner"])
