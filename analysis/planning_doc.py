@@ -75,7 +75,8 @@ def oracle_rows(runs: dict[str, dict]) -> str:
                     continue
                 low, high = lead["ci95"]
                 needed = lead["shots_needed"] or "—"
-                lines.append(f"| {name} | {truth[-1]} | {entry['shots']} | H = {key[-1]} | "
+                label = f"{name.split('_')[0]}, seed {s['seed']}"
+                lines.append(f"| {label} | {truth[-1]} | {entry['shots']} | H = {key[-1]} | "
                              f"{lead['nats_per_shot']:+.3f} [{low:+.3f}, {high:+.3f}] | {needed} |")
     return "\n".join(lines)
 
@@ -159,7 +160,7 @@ def slots(results: Path) -> dict[str, str]:
     speed, study = load(results, "simulate.json"), load(results, "horizons.json")
     limit = load(results, "horizon_limits.json")
     out = {"planning_table": planning_rows(everything), "setup_table": setup_rows(runs),
-           "oracle_table": oracle_rows(runs)}
+           "oracle_table": oracle_rows({n: r for n, r in everything.items() if n.startswith("twins")} | runs)}
     replicates = [f"`python benchmarks/planning.py --rallies {r['rallies_per_horizon']} --seed {r['seed']} "
                   f"--scenarios {n.split('_')[0]}`" for n, r in everything.items() if n not in runs]
     out["replicates"] = (" Replicates on other seeds: " + ", ".join(replicates) + ".") if replicates else ""
