@@ -172,7 +172,8 @@ def slots(results: Path) -> dict[str, str]:
         seeds = " ".join(limit["r2_of_next_shot_winner"])
         out["limits_command"] = f"python benchmarks/horizon_limits.py --seeds {seeds}"
     if "twins" in runs:
-        out["twins_speed_h3"] = str(runs["twins"]["strokes_per_cpu_s"]["H3"])
+        out["twins_speed_h3"] = " and ".join(str(r["strokes_per_cpu_s"]["H3"]) for n, r in everything.items()
+                                             if n.startswith("twins"))
     for name, s in runs.items():
         g3, g2 = s["gain_per_100"]["H3"], s["gain_per_100"]["H2"]
         lengths = [s["mean_rally_length"][f"H{h}"] for h in (1, 2, 3)]
