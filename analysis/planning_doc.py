@@ -166,6 +166,13 @@ def slots(results: Path) -> dict[str, str]:
     out["replicates"] = (" Replicates on other seeds: " + ", ".join(replicates) + ".") if replicates else ""
     again = [f"seed {r['seed']}: {interval(r['gain_per_100']['H3'])}, H = 2 {interval(r['gain_per_100']['H2'])}"
              for n, r in everything.items() if n not in runs and n.startswith("twins")]
+    cells = [r["setup_share"][f"H{h}"] for r in everything.values() for h in (1, 2, 3)]
+    if cells and all("fast" in c for c in cells):
+        span = lambda values: f"{100 * min(values):.0f}–{100 * max(values):.0f} %"  # noqa: E731
+        out["fast_summary"] = (f"Tries for a winner straight away stay rare ({span([c['fast_share'] for c in cells])} "
+                               f"of a subject's shots) and risky: {span([c['fast']['error_rate'] for c in cells])} "
+                               f"of them fail, against {span([c['other_from_low']['error_rate'] for c in cells])} "
+                               f"of the other shots from low balls; a set-up is the safer way to a winner.")
     out["twins_replicates"] = f" (replicate {'; '.join(again)})" if again else ""
     if limit is not None:
         out["limits_table"] = limits_rows(limit)
