@@ -169,10 +169,14 @@ def slots(results: Path) -> dict[str, str]:
     cells = [r["setup_share"][f"H{h}"] for r in everything.values() for h in (1, 2, 3)]
     if cells and all("fast" in c for c in cells):
         span = lambda values: f"{100 * min(values):.0f}–{100 * max(values):.0f} %"  # noqa: E731
+        riskier = sum(c["fast"]["error_rate"] > c["other_from_low"]["error_rate"] for c in cells)
         out["fast_summary"] = (f"Tries for a winner straight away stay rare ({span([c['fast_share'] for c in cells])} "
-                               f"of a subject's shots) and risky: {span([c['fast']['error_rate'] for c in cells])} "
-                               f"of them fail, against {span([c['other_from_low']['error_rate'] for c in cells])} "
-                               f"of the other shots from low balls; a set-up is the safer way to a winner.")
+                               f"of a subject's shots). They win {span([c['fast']['winner_rate'] for c in cells])} of "
+                               f"the time and fail {span([c['fast']['error_rate'] for c in cells])}, against "
+                               f"{span([c['other_from_low']['winner_rate'] for c in cells])} and "
+                               f"{span([c['other_from_low']['error_rate'] for c in cells])} for the other shots from "
+                               f"low balls: riskier in {riskier} of {len(cells)} runs, each rate on a few dozen "
+                               f"shots. After a set-up the next shot wins about half the time.")
     out["twins_replicates"] = f" (replicate {'; '.join(again)})" if again else ""
     if limit is not None:
         out["limits_table"] = limits_rows(limit)
