@@ -50,6 +50,7 @@ def atomic_output(path: str | os.PathLike, *, force: bool = False,
     On any error the temporary file is removed and ``path`` is left as it was.
     """
     out = check_output_path(path, force=force, inputs=inputs)
+    _remove_leftovers(out.parent, f".{out.name}.partial-")
     tmp = out.with_name(f".{out.name}.partial-{os.getpid()}")
     try:
         yield tmp
@@ -181,6 +182,7 @@ class OwnedOutputDir:
         previous = self.owned() if out.is_dir() else []
         self.check(names, force=force, inputs=inputs)
         out.mkdir(parents=True, exist_ok=True)
+        _remove_leftovers(out, f".{self.what}-staging-")
         staging = out / f".{self.what}-staging-{os.getpid()}"
         if staging.exists():
             shutil.rmtree(staging)
@@ -210,6 +212,29 @@ class OwnedOutputDir:
         if path.is_absolute() or ".." in path.parts or not path.parts or name == self.manifest:
             raise OutputError(f"{name}: not a file name inside the {self.what} folder; expected a relative path.")
         return str(path)
+
+
+def _remove_leftovers(folder: Path, prefix: str) -> None:
+    """Remove what a killed run left half-written in ``folder`` (``prefix`` + the process id of a dead process)."""
+    for path in folder.glob(f"{prefix}*"):
+        pid = path.name[len(prefix):]
+        if not pid.isdigit() or int(pid) == os.getpid() or _alive(int(pid)):
+            continue
+        if path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink(missing_ok=True)
+
+
+def _alive(pid: int) -> bool:
+    """Tell whether process ``pid`` is running (a process of another user counts as running)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def _remove_empty_parents(folder: Path, root: Path) -> None:

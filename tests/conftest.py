@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import os
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +22,17 @@ def shared_data() -> Path:
     if not SHARED_DATA.is_dir():
         pytest.skip(f"recorded datasets not found at {SHARED_DATA} (set PINGPONG_IRL_DATA to their folder)")
     return SHARED_DATA
+
+
+@contextmanager
+def tolerated_fit_warnings() -> Iterator[None]:
+    """Let fits on small test data warn that they are unreliable, but fail a test whose solver did not converge."""
+    from pingpong_irl.errors import FitWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FitWarning)
+        warnings.filterwarnings("error", message=r".*(before converging|did not converge)", category=FitWarning)
+        yield
 
 
 def make_strokes(rows: list[dict], **defaults) -> pd.DataFrame:

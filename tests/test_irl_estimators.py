@@ -1,6 +1,5 @@
 """The estimators as users meet them: scikit-learn's rules, reported weights, edge cases, solvers, bootstrap."""
 
-import warnings
 
 import numpy as np
 import pandas as pd
@@ -22,6 +21,8 @@ from pingpong_irl.errors import FitError, ParameterError
 from pingpong_irl.irl import ShotSampler
 from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
 
+from conftest import tolerated_fit_warnings
+
 FAST_RE = dict(alternatives=ShotSampler(n_alternatives=8), random_state=0)
 FAST_SAMPLED = dict(alternatives=ShotSampler(n_alternatives=6, n_aims=4), random_state=0)
 ESTIMATORS = {
@@ -41,9 +42,9 @@ def toy():
 
 
 @pytest.fixture(autouse=True)
-def _quiet():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FitWarning)
+def _small_fits_may_warn():
+    """Small fits may say they are unreliable; a fit that did not converge fails the test."""
+    with tolerated_fit_warnings():
         yield
 
 

@@ -12,7 +12,9 @@ import numpy as np
 import pytest
 
 from pingpong_irl.errors import FitError
-from pingpong_irl.irl import FitWarning, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, hoeffding_epsilon
+from pingpong_irl.irl import MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, hoeffding_epsilon
+
+from conftest import tolerated_fit_warnings
 
 SOURCE_MMS = partial(MaxMarginStateIRL, alternatives="players", variant="source")
 SOFT_MMS = partial(MaxMarginStateIRL, alternatives="players", variant="soft")
@@ -20,9 +22,9 @@ PLAYERS_MMG = partial(MaxMarginGameIRL, alternatives="players")
 
 
 @pytest.fixture(autouse=True)
-def _quiet():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FitWarning)  # two-window fits are rightly called unreliable
+def _small_fits_may_warn():
+    """Small fits may say they are unreliable; a fit that did not converge fails the test."""
+    with tolerated_fit_warnings():
         yield
 
 

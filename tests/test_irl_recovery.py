@@ -8,14 +8,15 @@ MMS source 0.83, MMS soft 0.97, MMG 0.84, RE with the random player's windows 0.
 sampled fitted with H = 2 0.94 (see benchmarks/irl.py for more seeds and sizes).
 """
 
-import warnings
 
 import numpy as np
 import pytest
 
-from pingpong_irl import FitWarning, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, reward_cosine
+from pingpong_irl import MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, reward_cosine
 from pingpong_irl.irl import ShotSampler
 from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
+
+from conftest import tolerated_fit_warnings
 
 SCENARIO = {"cell_long_bh": 0.45, "cell_long_mid": 0.15, "cell_short_fh": -0.35, "cell_short_mid": -0.25,
             "edge_end": -0.25, "opp_distance": 0.4, "opp_motion": -0.15, "ball_speed": 0.03,
@@ -28,9 +29,9 @@ def scenario():
 
 
 @pytest.fixture(autouse=True)
-def _quiet():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FitWarning)
+def _small_fits_may_warn():
+    """Small fits may say they are unreliable; a fit that did not converge fails the test."""
+    with tolerated_fit_warnings():
         yield
 
 

@@ -262,7 +262,7 @@ SMALL_SCENARIO = {
 @pytest.mark.slow
 def test_detector_on_the_simulators_own_tracks(tmp_path):
     """The simulator's tracks at 180 Hz with 2 mm noise: hits ≥ 95 % precision and recall, bounces < 2 cm."""
-    sim = pytest.importorskip("pingpong_irl.sim", reason="the rally simulator is not part of this build")
+    from pingpong_irl import sim
     from pingpong_irl.testing import degrade_tracks
 
     result = sim.simulate(sim.parse_scenario(SMALL_SCENARIO), tracks=True)

@@ -136,12 +136,10 @@ def _horizon_study(strokes, experts, novices, players, max_horizon, n_jobs, step
     return out
 
 
-def _classify(strokes, experts, novices, n_jobs, quick) -> dict | None:
+def _classify(strokes, experts, novices, n_jobs, quick) -> dict:
     """Classify the subjects as expert or novice, leaving each out in turn (the skill study)."""
-    try:
-        from .skill import classify_skill
-    except ImportError:  # the skill study is not part of this build
-        return None
+    from .skill import classify_skill
+
     return classify_skill(strokes, experts=experts, novices=novices, n_jobs=n_jobs).to_dict()
 
 
