@@ -5,10 +5,16 @@ report of the simulated strokes with every study's section, and writes the whole
 at once through :func:`~.output.write_folder`: the demo owns its folder, so a rerun
 replaces what it wrote before (and only that), and a failed run leaves the previous
 output as it was.
+
+The finished folder's files and summary are also kept in the disk cache, keyed by the
+scenario, the seed, ``quick`` and the package's own source: a rerun with the same inputs
+and code gives the same files without computing them again (``fresh=True``, ``--fresh``,
+recomputes). ``n_jobs`` is not part of the key; results do not depend on it.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from collections.abc import Callable
@@ -25,13 +31,36 @@ OUTPUTS = ("strokes.parquet", "strokes.truth.json", "summary.json", "summary.txt
 """The demo's own files beside the report's (``index.html``, ``report.json``, ``figures/``)."""
 
 
+CACHE_VERSION = 1
+"""Layout of a cached demo result (part of its key)."""
+
+
 def write_demo(out_dir: str | os.PathLike, *, seed: int | None = None, scenario: str | os.PathLike = "paper",
                force: bool = False, n_jobs: int | None = 2, progress: Callable | None = None,
-               quick: bool = False) -> str:
+               quick: bool = False, fresh: bool = False) -> str:
     """Run the demo into ``out_dir``; give the coach's summary (also written as ``summary.txt``)."""
+    out = check_folder(out_dir, force=force, names=(PAGE, *OUTPUTS))
+    entry = _cache_entry(scenario, seed, quick)
+    cached = None if fresh else _read_cached(entry)
+    if cached is None:
+        text, files = _compute(out, seed, scenario, n_jobs, progress, quick)
+        _write_cached(entry, text, files)
+    else:
+        text, files = cached
+        text = text.replace(CACHED_PAGE, str(out / PAGE))
+        files["summary.txt"] = (text + "\n").encode("utf-8")
+    write_folder(out, files, force=force)
+    return text
+
+
+CACHED_PAGE = "<the report page>"
+"""Stands for the page's path in a cached summary (the folder differs from run to run)."""
+
+
+def _compute(out: Path, seed, scenario, n_jobs, progress, quick) -> tuple[str, dict[str, bytes]]:
+    """Run every study and build the report; give the coach's summary and the folder's files."""
     from ..studies.demo import run_demo_studies
 
-    out = check_folder(out_dir, force=force, names=(PAGE, *OUTPUTS))
     studies = run_demo_studies(scenario=scenario, seed=seed, n_jobs=n_jobs, progress=progress, quick=quick)
     horizon_blocks = {f"{player} (true H = {found['true_horizon']})": found["study"]["feature_sets"]["horizon_test"]
                       for player, found in studies.horizons.items()}
@@ -51,8 +80,60 @@ def write_demo(out_dir: str | os.PathLike, *, seed: int | None = None, scenario:
         files["classify.json"] = _json_bytes(studies.classify)
     if studies.cluster is not None:
         files["cluster.json"] = _json_bytes(studies.cluster)
-    write_folder(out, files, force=force)
-    return text
+    return text, files
+
+
+def _cache_entry(scenario, seed, quick) -> Path:
+    """Give the cache folder of this demo run: a hash of the scenario, seed, ``quick`` and the package's source."""
+    from ..sim import find_scenario
+    from ..studies.simulation_cache import cache_folder
+
+    digest = hashlib.sha256(f"v{CACHE_VERSION} seed={seed} quick={bool(quick)}\n".encode())
+    digest.update(json.dumps(find_scenario(scenario).to_dict(), sort_keys=True, default=str).encode())
+    root = Path(__file__).resolve().parents[1]
+    for module in sorted(root.rglob("*")):
+        if module.suffix in (".py", ".j2", ".toml") and "__pycache__" not in module.parts:
+            digest.update(module.relative_to(root).as_posix().encode())
+            digest.update(module.read_bytes())
+    return cache_folder() / "demo" / digest.hexdigest()[:24]
+
+
+def _read_cached(entry: Path) -> tuple[str, dict[str, bytes]] | None:
+    """Give a cached summary and files, or None when there is no complete entry."""
+    try:
+        index = json.loads((entry / "index.json").read_text(encoding="utf-8"))
+        files = {name: (entry / "files" / name).read_bytes() for name in index["files"]}
+        digests = {name: hashlib.sha256(data).hexdigest() for name, data in files.items()}
+        if digests != index["sha256"]:
+            return None  # a damaged entry: computed again and replaced
+        return index["summary"], files
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _write_cached(entry: Path, text: str, files: dict[str, bytes]) -> None:
+    """Keep the run's summary and files in the cache (atomically; no cache where it cannot be written)."""
+    import shutil
+    import tempfile
+
+    staging = None
+    try:
+        entry.parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{entry.name}-", dir=entry.parent))
+        for name, data in files.items():
+            (staging / "files" / name).parent.mkdir(parents=True, exist_ok=True)
+            (staging / "files" / name).write_bytes(data)
+        page = next((line for line in text.splitlines() if line.startswith("Report: ")), None)
+        summary = text if page is None else text.replace(page, "Report: " + CACHED_PAGE)
+        index = {"files": sorted(files), "summary": summary,
+                 "sha256": {name: hashlib.sha256(data).hexdigest() for name, data in files.items()}}
+        (staging / "index.json").write_text(json.dumps(index), encoding="utf-8")
+        if entry.exists():
+            shutil.rmtree(entry, ignore_errors=True)
+        os.replace(staging, entry)
+    except OSError:
+        if staging is not None:
+            shutil.rmtree(staging, ignore_errors=True)
 
 
 def _json_bytes(data) -> bytes:
