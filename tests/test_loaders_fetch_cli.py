@@ -46,6 +46,15 @@ def test_fetch_refuses_a_file_whose_checksum_differs(tmp_path, tiny_dataset):
     assert not any(p.is_file() for p in home.rglob("*"))  # nothing half-written or wrong is kept
 
 
+@pytest.mark.parametrize("name", ["../escaped.txt", "sub/../../escaped.txt", "/tmp/escaped.txt"])
+def test_fetch_refuses_a_file_name_that_leads_outside_its_cache_folder(tmp_path, tiny_dataset, monkeypatch, name):
+    digest = hashlib.sha256(b"hello, table tennis\n").hexdigest()
+    monkeypatch.setitem(SOURCES, "tiny", [("owner/repo", "0" * 40, [(name, "data/a.txt", digest)])])
+    with pytest.raises(LoaderError, match="leads outside the cache folder"):
+        fetch.fetch_dataset("tiny", tmp_path / "home", base_url=tiny_dataset.as_uri())
+    assert not (tmp_path / "escaped.txt").exists() and not (tmp_path / "home").exists()
+
+
 def test_fetch_without_download_names_the_missing_file(tmp_path, tiny_dataset):
     with pytest.raises(LoaderError, match="is not in the cache"):
         fetch.fetch_dataset("tiny", tmp_path / "home", download_if_missing=False)

@@ -58,7 +58,7 @@ def fetch_dataset(name: str, data_home: str | os.PathLike | None = None, *, down
     """
     folder = get_data_home(data_home) / name
     for remote in dataset_files(name):
-        target = folder / remote.filename
+        target = _inside(folder, remote.filename)
         if target.is_file() and _sha256(target) == remote.sha256:
             continue
         if not download_if_missing:
@@ -118,6 +118,16 @@ def _download(url: str, target: Path, sha256: str, timeout_s: float) -> None:
     finally:
         if partial.exists():
             partial.unlink()
+
+
+def _inside(folder: Path, filename: str) -> Path:
+    """Give ``folder / filename``, refusing a name that would lead outside the cache folder."""
+    target = folder / filename
+    if Path(filename).is_absolute() or ".." in Path(filename).parts or \
+            not target.resolve().is_relative_to(folder.resolve()):
+        raise LoaderError(f"{filename}: a dataset file name that leads outside the cache folder {folder}; expected a "
+                          f"name inside it.")
+    return target
 
 
 def _sha256(path: Path) -> str:
