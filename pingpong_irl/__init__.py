@@ -24,11 +24,11 @@ from .features import (
     compute_features,
     feature_table,
 )
+from .rallies import credit_forced_errors
 from .strokes import (
     OPTIONAL_COLUMNS,
     OUTCOMES,
     REQUIRED_COLUMNS,
-    credit_forced_errors,
     read_metadata,
     read_strokes,
     validate_strokes,

@@ -14,12 +14,13 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[1] / "pingpong_irl"
 
 LAYERS = (
-    ("errors",),  # shared by every layer: the exceptions,
-    ("_version", "fileio", "scenarios", "parameters", "parallel"),  # the version, safe outputs, the built-in
+    ("errors", "_version"),  # shared by every layer: the exceptions, the version
+    ("fileio", "scenarios", "parameters", "parallel"),  # safe outputs, the built-in
     # scenarios (data), the declarative parameter checks, where parallel work runs (local or a Dask cluster)
     ("table",),
     ("strokes",),
-    ("features", "windows", "players"),  # players: who plays in a stroke table (counts, handedness)
+    ("features", "windows", "players", "rallies"),  # players: who plays in a stroke table (counts, handedness);
+    # rallies: rally rules on a stroke table (a failed return credits the ball before it)
     ("ballistics",),
     ("sim", "loaders"),
     ("irl",),

@@ -107,7 +107,7 @@ def test_an_invalid_table_leaves_no_file(tmp_path, hand_strokes):
 @pytest.mark.parametrize("content, expected", [
     (b"", "is empty"),
     (b"\xff\xfe\x00garbage", "not UTF-8"),
-    (b"a;b;c\n1;2;3\n", "missing required column 'match_id'"),
+    (b"a;b;c\n1;2;3\n", "the header is one field holding ';'; expected fields separated by ',', not ';'"),
 ])
 def test_unreadable_files_get_one_sentence(tmp_path, content, expected):
     path = tmp_path / "bad.csv"

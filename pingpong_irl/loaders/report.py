@@ -17,7 +17,8 @@ import pandas as pd
 
 from ..errors import LoaderError, StrokeTableError
 from ..features import compute_features
-from ..strokes import credit_forced_errors, rally_codes, validate_strokes
+from ..rallies import credit_forced_errors
+from ..strokes import rally_codes, validate_strokes
 from .identity import drop_repeated_matches, rename_players, spelling_aliases
 from .scores import game_scores, score_summary, score_text
 

@@ -17,7 +17,8 @@ import pandas as pd
 
 from ..ballistics import TABLE_FRICTION, TABLE_RESTITUTION, integrate, topspin_vector
 from ..loaders.tt3d import DEFAULT_PLAYERS
-from ..strokes import credit_forced_errors, validate_strokes
+from ..rallies import credit_forced_errors
+from ..strokes import validate_strokes
 from ..table import BALL_RADIUS, HALF_LENGTH, HALF_WIDTH, NET_HEIGHT
 
 TRACK_COLUMNS = ("match_id", "rally_id", "Timestamp", "X", "Y", "Z")
