@@ -72,13 +72,13 @@ def test_cluster_command_errors_are_one_sentence_and_leave_no_output(tmp_path, t
     out = tmp_path / "clusters.json"
     assert main(["cluster", str(path), "--method", "dpgmm", "--players", "expert,ghost", "--json", str(out)]) == 1
     err = capsys.readouterr().err
-    assert err.startswith("pingpong-irl: error: players: player 'ghost'") and err.count("\n") == 1
+    assert err.startswith("pingpong-irl: error: --players: player 'ghost'") and err.count("\n") == 1
     assert not out.exists()
     with pytest.raises(SystemExit) as info:
         main(["cluster", str(path), "--method", "em", "--sweeps", "10", "--json", str(out)])
     assert info.value.code == 2
     out.write_text("{}")
-    assert main(["cluster", str(path), "--method", "em", "--json", str(out)]) == 1
+    assert main(["cluster", str(path), "--method", "em", "--json", str(out)]) == 2  # the output exists
     assert "--force" in capsys.readouterr().err and out.read_text() == "{}"
 
 

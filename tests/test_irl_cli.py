@@ -81,7 +81,7 @@ def test_an_existing_output_needs_force(tmp_path, strokes_file, capsys):
     out.write_text("{}")
     args = ["infer", str(strokes_file), "--method", "mms", "--horizon", "1", "--experts", "expert", "--quiet",
             "--json", str(out)]
-    assert main(args) == 1 and "--force" in capsys.readouterr().err
+    assert main(args) == 2 and "--force" in capsys.readouterr().err  # a usage error: the output exists
     assert main(args + ["--force"]) == 0 and json.loads(out.read_text())["method"] == "mms"
 
 

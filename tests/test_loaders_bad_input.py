@@ -92,12 +92,13 @@ def test_bad_input_exits_1_with_one_sentence_and_writes_nothing(tmp_path, capsys
     folder.mkdir()
     path = folder / name
     path.write_bytes(content)
+    (tmp_path / "out").mkdir()
     out, report = tmp_path / "out" / "strokes.parquet", tmp_path / "out" / "report.json"
     assert main(["load", fmt, str(path), "--out", str(out), "--report", str(report)]) == 1
     err = capsys.readouterr().err
     assert err.startswith("pingpong-irl: error: ") and err.count("\n") == 1, err
     assert name in err and "Traceback" not in err
-    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+    assert not any((tmp_path / "out").iterdir())
     with pytest.raises(LoaderError):
         LOADERS[fmt](path)
 
@@ -112,7 +113,7 @@ def test_an_existing_output_is_kept_without_force(tmp_path, capsys):
     path.write_text(SONY)
     out = tmp_path / "strokes.parquet"
     out.write_text("keep me")
-    assert main(["load", "sony-ace", str(path), "--out", str(out)]) == 1
+    assert main(["load", "sony-ace", str(path), "--out", str(out)]) == 2  # a usage error: the output exists
     assert "--force" in capsys.readouterr().err and out.read_text() == "keep me"
     assert main(["load", "sony-ace", str(path), "--out", str(path), "--force"]) == 1
     assert "also an input" in capsys.readouterr().err and path.read_text() == SONY

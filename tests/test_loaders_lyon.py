@@ -163,7 +163,8 @@ def test_all_three_schema_families_load_with_their_counts(shared_data):
     assert tracking[["tracked_a_x", "tracked_b_x"]].notna().any().all()
     assert plain["hit_x"].isna().all() and plain["bounce_x"].notna().sum() == 53
     everything, report = load_lyon(folder)
-    assert report.strokes == 101 + 69 + 363 + 363 and len(report.files) == 4
+    # the plain and enriched files of Lebrun–Ma Long are one match: its 363 strokes are kept once
+    assert report.strokes == 101 + 69 + 363 and len(report.files) == 4 and len(report.duplicates) == 1
     assert set(report.unavailable_features) == {"ball_speed", "angle_elevation", "smash"}
 
 

@@ -26,12 +26,14 @@ def test_every_imported_third_party_module_is_declared_and_every_dependency_is_i
     project = tomllib.loads((REPO / "pyproject.toml").read_text(encoding="utf-8"))["project"]
     declared = {_distribution(spec) for spec in project["dependencies"]}
     test_extra = {_distribution(spec) for spec in project["optional-dependencies"]["test"]}
+    optional = {_distribution(spec) for extra, specs in project["optional-dependencies"].items() if extra != "test"
+                for spec in specs}  # imported only where the extra's feature is asked for (pingpong_irl.parallel)
     owners = {module: {_normalise(d) for d in dists} for module, dists in packages_distributions().items()}
     library, helpers = set(), set()  # what the library imports; what the test helpers (pingpong_irl.testing) add
     for path in PACKAGE.rglob("*.py"):
         found = {owner for module in _third_party_imports(path) for owner in owners.get(module, {module})}
         (helpers if "testing" in path.relative_to(PACKAGE).parts else library).update(found)
-    assert library - declared == set(), "imported but not declared in [project] dependencies"
+    assert library - declared - optional == set(), "imported but not declared in [project] dependencies"
     assert helpers - declared - test_extra == set(), "imported by pingpong_irl.testing but in neither list"
     assert declared - library == set(), "declared but never imported"
 
@@ -75,15 +77,29 @@ def test_an_installed_wheel_runs_the_demo_and_simulates_from_an_empty_folder_wit
     assert strokes.groupby(["match_id", "rally_id"]).ngroups == 50  # two matches of 25 rallies (sample.toml)
     assert read_metadata(empty / "s.parquet")["truth"]["scenario"]["name"] == "sample"
 
-    # The main job, end to end (simulate, infer with every method and horizon, compare horizons, summarise), on
-    # the smallest built-in scenario so that the test stays short; the default scenario runs the same code.
-    demo = subprocess.run([str(venv / "bin" / "pingpong-irl"), "demo", "--scenario", "sample", "--out", "demo",
-                           "--quiet"], cwd=empty, env=env, capture_output=True, text=True)
+    # The main job, end to end (simulate, infer with every method and horizon, compare horizons, classify,
+    # cluster, write the report), in its quick form on a small scenario so that the test stays short; the
+    # scenario file lies outside the empty folder the command runs in.
+    scenario = tmp_path / "small.toml"
+    scenario.write_text(SMALL_DEMO)
+    demo = subprocess.run([str(venv / "bin" / "pingpong-irl"), "demo", "--scenario", str(scenario), "--quick",
+                           "--out", "demo", "--quiet"], cwd=empty, env=env, capture_output=True, text=True)
     assert demo.returncode == 0, demo.stderr
     written = {p.name for p in (empty / "demo").iterdir()}
-    assert {"strokes.parquet", "summary.json", "summary.txt"} <= written, written
+    assert {"index.html", "strokes.parquet", "summary.json", "summary.txt", "figures"} <= written, written
     summary = json.loads((empty / "demo" / "summary.json").read_text(encoding="utf-8"))
-    assert {"simulation", "methods", "horizons"} <= set(summary), sorted(summary)
+    assert {"simulation", "rewards", "horizons", "classify", "cluster"} <= set(summary), sorted(summary)
+    assert "How far ahead players plan" in (empty / "demo" / "index.html").read_text(encoding="utf-8")
+
+
+SMALL_DEMO = "[simulation]\nseed = 2\n" + "".join(
+    f'[[players]]\nid = "{name}"\nhorizon = {h}\nrationality = {beta}\nweights = {{ {w}, won = 3.0, lost = -3.0 }}\n'
+    for name, h, beta, w in [("opponent", 1, 5.0, "opp_distance = 0.5"), ("expert_1", 2, 8.0, "cell_long_bh = 1.0"),
+                             ("expert_2", 2, 8.0, "cell_long_bh = 0.8"), ("naive_1", 1, 2.0, "cell_mid_mid = 0.5"),
+                             ("naive_2", 1, 2.0, "edge_side = 0.5")]) + "".join(
+    f'[[matches]]\nplayers = ["{name}", "opponent"]\nrallies = 30\n'
+    for name in ("expert_1", "expert_2", "naive_1", "naive_2"))
+"""The smallest study the demo runs: two experts and two naive players against one opponent."""
 
 
 def _third_party_imports(path: Path) -> set[str]:

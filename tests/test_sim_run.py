@@ -95,7 +95,7 @@ def test_the_command_writes_strokes_truth_and_tracks_byte_identically(tmp_path):
     assert truth["players"]["a"]["weights"] == {"won": 3.0, "lost": -3.0} and truth["players"]["a"]["horizon"] == 1
     assert read_metadata(tmp_path / "one.parquet")["truth"]["players"]["b"]["weights"] == {}
     assert len(read_strokes(tmp_path / "one.parquet")) > 8
-    assert main(["simulate", str(scenario), "--out", str(tmp_path / "one.parquet"), "--quiet"]) == 1
+    assert main(["simulate", str(scenario), "--out", str(tmp_path / "one.parquet"), "--quiet"]) == 2  # it exists
 
 
 def test_a_bad_scenario_exits_1_and_writes_nothing(tmp_path, capsys):
