@@ -1,48 +1,36 @@
-"""Simulated skill populations for ``benchmarks/skill.py``, cached on disk outside the repository.
+"""Simulated skill populations for ``benchmarks/skill.py``, kept in the package's disk cache.
 
-    python benchmarks/skill_population.py [--seeds 0 1 2] [--opponents same crossed] [--rallies 250]
+    python benchmarks/skill_population.py [--seeds 0 1 2] [--opponents same crossed] [--rallies 320]
 
-simulates every population the benchmark needs (one process each, ``nice`` it on a shared
-machine) into ``$PINGPONG_IRL_CACHE`` (default ``~/.cache/pingpong-irl/skill``), where the
-benchmark reads them; a population already there is not simulated again.
+simulates every population the benchmark needs (one process, ``nice`` it on a shared
+machine) through :func:`pingpong_irl.studies.simulation_cache.cached_simulation`, so a
+population is played once per scenario, seed and simulator source, in
+``$PINGPONG_IRL_CACHE`` (default ``~/.cache/pingpong-irl``).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import time
-from pathlib import Path
 
 import pandas as pd
 
-from pingpong_irl.sim import parse_scenario, simulate
+from pingpong_irl.sim import parse_scenario
+from pingpong_irl.studies.simulation_cache import cached_simulation
 from pingpong_irl.testing.skill import skill_scenario
 
 N_EXPERTS = N_NOVICES = 12
-RALLIES = 250
-"""Rallies per player: enough for about 400 strokes of the shortest-rallying players."""
-
-
-def cache_dir() -> Path:
-    return Path(os.environ.get("PINGPONG_IRL_CACHE", Path.home() / ".cache" / "pingpong-irl")) / "skill"
+RALLIES = 320
+"""Rallies per player: about 1.25 strokes per rally for the shortest-rallying players, so ≥ 400 strokes each."""
 
 
 def population(seed: int, opponents: str = "same", rallies: int = RALLIES) -> tuple[pd.DataFrame, dict]:
     """Give the strokes and scenario data of one population, simulating it if it is not cached."""
     data = skill_scenario(N_EXPERTS, N_NOVICES, rallies, opponents=opponents, seed=seed)
-    path = cache_dir() / f"{opponents}_seed{seed}_rallies{rallies}.parquet"
-    if path.exists():
-        return pd.read_parquet(path), data
-    path.parent.mkdir(parents=True, exist_ok=True)
-    started = time.perf_counter()
-    strokes = simulate(parse_scenario(data), n_jobs=1).strokes
-    tmp = path.with_suffix(".tmp.parquet")
-    strokes.to_parquet(tmp)
-    tmp.replace(path)
-    path.with_suffix(".json").write_text(json.dumps({"scenario": data, "seconds": time.perf_counter() - started}))
-    return strokes, data
+    scenario = parse_scenario(data, source=f"skill population {opponents} seed {seed}",
+                              name=f"skill_{opponents}_{seed}")
+    result, _ = cached_simulation(scenario, n_jobs=1)
+    return result.strokes, data
 
 
 def main() -> None:
@@ -55,7 +43,10 @@ def main() -> None:
         for seed in args.seeds:
             started = time.perf_counter()
             strokes, _ = population(seed, opponents, args.rallies)
-            print(f"{opponents} seed {seed}: {len(strokes)} strokes, {time.perf_counter() - started:.0f} s", flush=True)
+            counts = strokes["hitter"].astype(str).value_counts()
+            print(f"{opponents} seed {seed}: {len(strokes)} strokes, fewest per player "
+                  f"{counts[~counts.index.str.startswith('opponent')].min()}, {time.perf_counter() - started:.0f} s",
+                  flush=True)
 
 
 if __name__ == "__main__":

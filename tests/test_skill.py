@@ -140,7 +140,7 @@ def test_the_command_writes_the_study(tmp_path, population):
     assert set(result["unknown"]) == {novices[2]}
     assert result["unknown"][novices[2]]["predicted"] in ("expert", "novice")
     assert main(["classify", str(path), "--experts", ",".join(experts), "--novices", ",".join(novices),
-                 "--quiet", "--json", str(out)]) == 1  # exists, no --force
+                 "--quiet", "--json", str(out)]) == 2  # exists, no --force: a usage error
     assert main(["classify", str(path), "--experts", "nobody,x", "--novices", ",".join(novices), "--force",
                  "--quiet", "--json", str(tmp_path / "other.json")]) == 1
     assert not (tmp_path / "other.json").exists()

@@ -18,6 +18,7 @@ from pathlib import Path
 from ..errors import PingPongIRLError
 from ..sim import find_scenario, simulate
 from ..sim.run import SimulationResult
+from ..sim.scenario import Scenario
 from ..strokes import read_strokes, write_strokes
 
 CACHE_VERSION = 1
@@ -29,11 +30,14 @@ def cache_folder() -> Path:
     return Path(os.environ.get("PINGPONG_IRL_CACHE") or Path.home() / ".cache" / "pingpong-irl")
 
 
-def cached_simulation(scenario: str | os.PathLike, *, seed: int | None = None,
+def cached_simulation(scenario: str | os.PathLike | Scenario, *, seed: int | None = None,
                       n_jobs: int = 1) -> tuple[SimulationResult, str]:
-    """Give the simulation of ``scenario`` (a file or a built-in name) and its label, from the cache if there."""
-    played = find_scenario(scenario)
-    label = Path(scenario).name if Path(scenario).is_file() else f"{played.name}.toml"
+    """Give the simulation of ``scenario`` (a file, a built-in name or a parsed scenario) and its label, cached."""
+    if isinstance(scenario, Scenario):
+        played, label = scenario, f"{scenario.name}.toml"
+    else:
+        played = find_scenario(scenario)
+        label = Path(scenario).name if Path(scenario).is_file() else f"{played.name}.toml"
     key = _key(json.dumps(played.to_dict(), sort_keys=True, default=str).encode(), seed)
     entry = cache_folder() / "simulations" / key
     strokes_file, truth_file = entry / "strokes.parquet", entry / "truth.json"

@@ -130,7 +130,8 @@ def classify_skill(strokes: pd.DataFrame, experts, novices, unknown=None, *, met
     table = validate_strokes(strokes)
     experts, novices, unknown = _players(table, experts, novices, unknown)
     if score not in SCORES:
-        raise FitError(f"score: expected one of {', '.join(SCORES)}, got {score!r}.")
+        raise FitError(f"score: expected one of {', '.join(SCORES)}, got {score!r}.",
+                       cli=f"--score: expected one of {', '.join(SCORES)}, got {score!r}.")
     scorer = RewardScorer(method, int(horizon), score, alternatives, None if features is None else tuple(features),
                           int(random_state))
     source = RewardScorer(method, int(horizon), "value", "players", scorer.features, int(random_state))
@@ -212,26 +213,32 @@ def _accuracy_auc(labels: np.ndarray, margins: np.ndarray, rng) -> tuple:
 
 
 def _players(table, experts, novices, unknown):
-    """Give the three player lists, checked: disjoint, each hitting in the table, both groups non-empty."""
+    """Give the three player lists, checked: disjoint, each hitting in the table, at least two in each group."""
     hitters = set(table["hitter"].astype(str))
     lists = {"experts": player_list(experts, "experts"), "novices": player_list(novices, "novices"),
              "unknown": player_list(unknown or (), "unknown")}
     seen: dict[str, str] = {}
     for where, ids in lists.items():
-        if where != "unknown" and not ids:
-            raise FitError(f"{where}: no player id given; expected one or more ids of players who hit in the table.")
         for p in ids:
             if p not in hitters:
-                raise FitError(f"{where}: player '{p}' hits no stroke in the stroke table; expected one of "
-                               f"{', '.join(sorted(hitters))}.")
+                raise _about(where, f"player '{p}' hits no stroke in the stroke table; expected one of "
+                                    f"{', '.join(sorted(hitters))}.")
             if p in seen:
-                raise FitError(f"{where}: player '{p}' is also in {seen[p]}; expected each player in one group.")
+                raise _about(where, f"player '{p}' is also in {{{seen[p]}}}; expected each player in one group.",
+                             seen[p])
             seen[p] = where
     for where in ("experts", "novices"):
         if len(lists[where]) < 2:
-            raise FitError(f"{where}: {len(lists[where])} player given; expected at least two (one is held out and "
-                           f"the group must stay in its fit).")
+            raise _about(where, f"{len(lists[where])} player{'' if len(lists[where]) == 1 else 's'} given; "
+                                f"expected at least two (one is held out and the group must stay in its fit).")
     return lists["experts"], lists["novices"], lists["unknown"]
+
+
+def _about(argument: str, text: str, other: str | None = None) -> FitError:
+    """Give the error about a player list, named as the API has it and as the command line's flag."""
+    plain = text.replace("{" + other + "}", other) if other else text
+    flagged = text.replace("{" + other + "}", f"--{other}") if other else text
+    return FitError(f"{argument}: {plain}", cli=f"--{argument}: {flagged}")
 
 
 def _rng(seed: int, *keys: str) -> np.random.Generator:
