@@ -23,10 +23,10 @@ def add(commands) -> None:
     sub.add_argument("--horizon", type=positive_int, default=1, metavar="H", help="planning horizon (default 1)")
     sub.add_argument("--score", choices=("value", "ratio"), default="value",
                      help="held-out score: mean window value under the learned reward, or the log-likelihood ratio "
-                          "of the experts' and novices' RE rewards (default value)")
-    sub.add_argument("--alternatives", choices=("sampled", "players"), default="sampled",
-                     help="what the experts' shots are compared with: sampled alternatives at their states, or the "
-                          "novices' shots (the source study's setting); default sampled")
+                          "of the experts' and novices' RE rewards (needs --alternatives sampled; default value)")
+    sub.add_argument("--alternatives", choices=("sampled", "players"), default="players",
+                     help="what the experts' shots are compared with: the novices' shots (the source study's "
+                          "setting; default), or sampled alternatives at their states (about 20 times slower)")
     sub.add_argument("--features", metavar="NAMES", help="comma-separated features (default: all available)")
     sub.add_argument("--seed", type=non_negative_int, default=0, help="random seed (default 0)")
     sub.add_argument("--n-jobs", type=int, default=None, metavar="N", help="parallel folds")

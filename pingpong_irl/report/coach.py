@@ -60,7 +60,8 @@ def _skill(result: Mapping | None) -> list[str]:
     for name, baseline in (result.get("baselines") or {}).items():
         if baseline.get("accuracy") is not None:
             line += f"; {name.replace('_', ' ')} {baseline['accuracy']:.2f}"
-    lines.append(line + (f" ({result['note']})" if result.get("note") else ""))
+    note = result.get("labels_note") if result.get("few_labels") else result.get("note")
+    lines.append(line + (f" ({note})" if note else ""))
     return lines
 
 

@@ -116,6 +116,8 @@ def skill_section(result: Mapping) -> dict:
     frame = skill_frame(result)
     wrong = [p for p, r in frame.iterrows() if r["predicted"] is not None and r["predicted"] != r["label"]]
     bullets = [f"Accuracy {_num(result.get('accuracy'))}, AUC {_num(result.get('auc'))} (leave-one-player-out)."]
+    if result.get("few_labels") and result.get("labels_note"):
+        bullets[0] = bullets[0][:-1] + f"; {result['labels_note']}."
     bullets.append("Misclassified: " + ", ".join(wrong) + "." if wrong else "Every player is classified as labelled.")
     rows = [[p, r["label"], r["score"], f"{r['low']:.3f} to {r['high']:.3f}", r["predicted"] or "–"]
             for p, r in frame.sort_values("score", ascending=False).iterrows()]

@@ -39,7 +39,7 @@ class RewardScorer:
     method: str = "re"
     horizon: int = 1
     score: str = "value"
-    alternatives: str = "sampled"
+    alternatives: str = "players"
     features: tuple[str, ...] | None = None
     random_state: int = 0
 

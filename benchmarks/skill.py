@@ -1,0 +1,190 @@
+"""Benchmark: expert or novice on simulated populations with known labels, as strokes per player grow.
+
+Each population (``benchmarks/skill_population.py``: 12 experts and 12 novices with
+varied rewards, horizons, rationality, execution noise and footwork, cached on disk) is
+cut to its players' first N strokes (whole rallies, N = 50, 100, 200, 400) and the skill
+study (:func:`pingpong_irl.studies.skill.classify_skill`) runs on it: leave-one-player-out
+accuracy and AUC of the IRL classifier, the statistics baseline and the reward-difference
+rule, with 95 % intervals. ``same``: everyone faced one opponent; ``crossed``: most
+experts faced a strong opponent and most novices a weak one (a quarter of each the other
+way round). Prints JSON, writes it to ``benchmarks/results/skill.json`` and the tables
+to ``docs/skill.md``.
+
+    python benchmarks/skill.py [--seeds 0 1 2] [--opponents same crossed] [--strokes 50 100 200 400]
+                               [--method re] [--horizon 1] [--alternatives players] [--n-jobs 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from skill_population import population
+
+from pingpong_irl.strokes import rally_codes
+from pingpong_irl.studies.skill import classify_skill
+
+REPO = Path(__file__).resolve().parents[1]
+CLASSIFIERS = ("irl", "statistics", "reward difference")
+TARGET = {"strokes": 200, "accuracy": 0.95}
+"""The issue's target: IRL accuracy at 200 strokes per player."""
+BEGIN, END = "<!-- begin simulated (benchmarks/skill.py) -->", "<!-- end simulated -->"
+
+
+def first_strokes(strokes: pd.DataFrame, players, n: int) -> pd.DataFrame:
+    """Give the table cut to each of ``players``' first rallies holding ``n`` of its strokes (whole rallies)."""
+    codes = rally_codes(strokes)
+    hitter = strokes["hitter"].astype(str).to_numpy()
+    keep = np.zeros(len(strokes), dtype=bool)
+    for player in players:
+        own = hitter == player
+        rallies, first = np.unique(codes[own], return_index=True)
+        order = rallies[np.argsort(first)]
+        per_rally = pd.Series(own).groupby(codes).sum().reindex(order).to_numpy()
+        before = np.cumsum(per_rally) - per_rally
+        keep |= np.isin(codes, order[before < n])
+    return strokes[keep]
+
+
+def one_run(opponents: str, seed: int, n: int, args) -> dict:
+    """Run the skill study on one population cut to ``n`` strokes per player; give its figures."""
+    strokes, data = population(seed, opponents)
+    labels = data["meta"]["skill"]
+    experts = sorted(p for p, g in labels.items() if g == "expert")
+    novices = sorted(p for p, g in labels.items() if g == "novice")
+    table = first_strokes(strokes, experts + novices, n)
+    counts = table["hitter"].astype(str).value_counts().reindex(experts + novices)
+    begin, cpu = time.perf_counter(), time.process_time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        study = classify_skill(table, experts, novices, method=args.method, horizon=args.horizon, score=args.score,
+                               alternatives=args.alternatives, random_state=seed, resamples=args.resamples,
+                               reason_bootstrap=0, n_jobs=args.n_jobs)
+    result = study.to_dict()
+    row = {"opponents": opponents, "seed": seed, "strokes_per_player": n,
+           "strokes_held": {"min": int(counts.min()), "median": float(counts.median())},
+           "wall_s": round(time.perf_counter() - begin, 1), "cpu_s_main": round(time.process_time() - cpu, 1)}
+    blocks = {"irl": result, **result["baselines"]}
+    for name in CLASSIFIERS:
+        block = blocks[name]
+        wrong = sorted(p for p, r in block["players"].items() if r["predicted"] != r["label"])
+        row[name] = {"accuracy": block["accuracy"], "accuracy_ci": block["accuracy_ci"], "auc": block["auc"],
+                     "auc_ci": block["auc_ci"], "misclassified": wrong}
+    if opponents == "crossed":
+        faced = data["meta"]["opponent_of"]
+        row["crossed_players"] = sorted(p for p in experts + novices
+                                        if faced[p] != ("strong" if labels[p] == "expert" else "weak"))
+    top = sorted(result["weights"].items(), key=lambda kv: -abs(kv[1]["per_std"]))[:4]
+    row["sets_experts_apart"] = {k: round(w["per_std"], 3) for k, w in top}
+    return row
+
+
+def summarise(rows: list[dict]) -> list[dict]:
+    """Give, per setting and strokes per player, each classifier's accuracy and AUC over the seeds."""
+    out = []
+    keys = sorted({(r["opponents"], r["strokes_per_player"]) for r in rows}, key=lambda k: (k[0] != "same", k[1]))
+    for opponents, n in keys:
+        runs = [r for r in rows if r["opponents"] == opponents and r["strokes_per_player"] == n]
+        entry = {"opponents": opponents, "strokes_per_player": n, "seeds": len(runs)}
+        for name in CLASSIFIERS:
+            acc = [r[name]["accuracy"] for r in runs]
+            auc = [r[name]["auc"] for r in runs if r[name]["auc"] is not None]
+            entry[name] = {"accuracy_mean": round(float(np.mean(acc)), 3), "accuracy_min": round(min(acc), 3),
+                           "auc_mean": round(float(np.mean(auc)), 3) if auc else None,
+                           "players_right": int(round(sum(a * 24 for a in acc))), "players": 24 * len(runs)}
+        irl, stats = entry["irl"], entry["statistics"]
+        diff = irl["accuracy_mean"] - stats["accuracy_mean"]
+        entry["irl_vs_statistics"] = "beats" if diff > 1e-9 else ("ties" if abs(diff) <= 1e-9 else "loses")
+        out.append(entry)
+    return out
+
+
+def markdown(summary: list[dict], rows: list[dict], settings: dict) -> list[str]:
+    """Give the tables of ``docs/skill.md``'s simulated part."""
+    lines = [f"Generated by `benchmarks/skill.py` ({settings['method'].upper()}, H = {settings['horizon']}, "
+             f"{settings['alternatives']} alternatives, score '{settings['score']}'; seeds "
+             f"{', '.join(map(str, settings['seeds']))}; 12 experts and 12 novices per population); do not edit by "
+             "hand. Accuracy is the mean over seeds (players right of all players in brackets); AUC the mean over "
+             "seeds.", "",
+             "| opponents | strokes / player | IRL accuracy | IRL AUC | statistics accuracy | statistics AUC | "
+             "reward difference accuracy | reward difference AUC | IRL vs statistics |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for e in summary:
+        cells = []
+        for name in CLASSIFIERS:
+            b = e[name]
+            cells += [f"{b['accuracy_mean']:.3f} ({b['players_right']}/{b['players']})",
+                      "—" if b["auc_mean"] is None else f"{b['auc_mean']:.3f}"]
+        lines.append(f"| {e['opponents']} | {e['strokes_per_player']} | " + " | ".join(cells) +
+                     f" | {e['irl_vs_statistics']} |")
+    lines += ["", "Per run (95 % intervals resample players within each group; misclassified players named):", "",
+              "| opponents | seed | strokes / player (fewest held) | IRL accuracy [95 %] | IRL AUC [95 %] | "
+              "statistics accuracy | reward difference accuracy | IRL misclassified | statistics misclassified | "
+              "wall s |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        irl = r["irl"]
+        lines.append(f"| {r['opponents']} | {r['seed']} | {r['strokes_per_player']} ({r['strokes_held']['min']}) | "
+                     f"{irl['accuracy']:.3f} [{irl['accuracy_ci'][0]:.2f}, {irl['accuracy_ci'][1]:.2f}] | "
+                     f"{irl['auc']:.3f} [{irl['auc_ci'][0]:.2f}, {irl['auc_ci'][1]:.2f}] | "
+                     f"{r['statistics']['accuracy']:.3f} | {r['reward difference']['accuracy']:.3f} | "
+                     f"{', '.join(irl['misclassified']) or '—'} | "
+                     f"{', '.join(r['statistics']['misclassified']) or '—'} | {r['wall_s']} |")
+    return lines
+
+
+def replace_block(path: Path, begin: str, end: str, body: list[str]) -> None:
+    """Replace the text between ``begin`` and ``end`` in ``path`` (appended when absent)."""
+    text = path.read_text() if path.exists() else ""
+    block = "\n".join([begin, "", *body, "", end])
+    if begin in text:
+        head, rest = text.split(begin, 1)
+        text = head + block + rest.split(end, 1)[1]
+    else:
+        text = text.rstrip() + "\n\n" + block + "\n"
+    path.write_text(text)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--opponents", nargs="+", default=["same", "crossed"])
+    parser.add_argument("--strokes", type=int, nargs="+", default=[50, 100, 200, 400])
+    parser.add_argument("--method", default="re")
+    parser.add_argument("--horizon", type=int, default=1)
+    parser.add_argument("--score", default="value")
+    parser.add_argument("--alternatives", default="players")
+    parser.add_argument("--resamples", type=int, default=500)
+    parser.add_argument("--n-jobs", type=int, default=2)
+    parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "skill.json")
+    parser.add_argument("--doc", type=Path, default=REPO / "docs" / "skill.md")
+    args = parser.parse_args()
+    begin = time.perf_counter()
+    rows = []
+    for opponents in args.opponents:
+        for seed in args.seeds:
+            for n in args.strokes:
+                rows.append(one_run(opponents, seed, n, args))
+                print(json.dumps({k: rows[-1][k] for k in ("opponents", "seed", "strokes_per_player", "wall_s")} |
+                                 {c: rows[-1][c]["accuracy"] for c in CLASSIFIERS}), flush=True)
+    settings = {"method": args.method, "horizon": args.horizon, "score": args.score,
+                "alternatives": args.alternatives, "seeds": args.seeds, "resamples": args.resamples}
+    summary = summarise(rows)
+    at_target = [e for e in summary if e["strokes_per_player"] == TARGET["strokes"]]
+    payload = {"benchmark": "skill", **settings, "target": TARGET,
+               "target_met": {e["opponents"]: e["irl"]["accuracy_mean"] >= TARGET["accuracy"] for e in at_target},
+               "summary": summary, "runs": rows, "wall_s": round(time.perf_counter() - begin, 1),
+               "cpus": os.cpu_count(), "load_average": [round(v, 2) for v in os.getloadavg()]}
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(payload, indent=2))
+    replace_block(args.doc, BEGIN, END, markdown(summary, rows, settings))
+    print(json.dumps(payload, indent=2))
+
+
+if __name__ == "__main__":
+    main()
