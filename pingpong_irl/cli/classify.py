@@ -31,7 +31,7 @@ def add(commands) -> None:
     sub.add_argument("--seed", type=non_negative_int, default=0, help="random seed (default 0)")
     sub.add_argument("--n-jobs", type=int, default=None, metavar="N", help="parallel folds")
     sub.add_argument("--json", required=True, metavar="OUT", help="output JSON file")
-    common(sub)
+    common(sub, scheduler=True)
     sub.set_defaults(run=run, parser=sub)
 
 

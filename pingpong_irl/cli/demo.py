@@ -27,7 +27,7 @@ def add(commands) -> None:
     sub.add_argument("--fresh", action="store_true",
                      help="compute every study again instead of reusing the cached result of the same scenario, "
                           "seed and package version")
-    common(sub)
+    common(sub, scheduler=True)
     sub.set_defaults(run=run)
 
 

@@ -22,11 +22,12 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
+from joblib import delayed
 
 from ..errors import FitError
 from ..irl import make_estimator
 from ..irl.data import player_list
+from ..parallel import runner
 from ..strokes import validate_strokes
 from .skill_folds import FoldScore, IRLFolds, RewardDifferenceFolds, StatisticsFolds, without_players
 from .skill_scores import SCORES, RewardScorer
@@ -145,7 +146,7 @@ def classify_skill(strokes: pd.DataFrame, experts, novices, unknown=None, *, met
     labelled = [*experts, *novices]
     pool = without_players(table, unknown)
     held = progress(labelled) if progress else labelled
-    folds = Parallel(n_jobs=n_jobs)(delayed(_one_fold)(classifiers, table, pool, experts, novices, p, random_state)
+    folds = runner(n_jobs)(delayed(_one_fold)(classifiers, table, pool, experts, novices, p, random_state)
                                     for p in held)
     lopo = {c.name: {p: f[c.name] for p, f in zip(labelled, folds, strict=True)} for c in classifiers}
     results = {c.name: _classification(c, table, pool, experts, novices, unknown, lopo[c.name], random_state)
