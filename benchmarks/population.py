@@ -105,7 +105,7 @@ def overhead(n_jobs: int, tasks: int = 200) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--players", type=int, default=16)
-    parser.add_argument("--rallies", type=int, default=40, help="rallies per template player against the opponent")
+    parser.add_argument("--rallies", type=int, default=60, help="rallies per template player against the opponent")
     parser.add_argument("--jobs", nargs="+", default=["fits", "skill", "cluster"], choices=["fits", "skill", "cluster"])
     args = parser.parse_args()
     strokes, subjects = population(args.players, args.rallies)

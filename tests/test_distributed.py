@@ -56,7 +56,8 @@ def test_simulate_and_bootstrapped_infer_on_a_cluster_give_the_local_outputs(tmp
         assert main(["infer", str(strokes), "--method", "re", "--horizon", "1", "--experts", "expert",
                      "--bootstrap", "4", "--seed", "3", "--json", str(weights), "--quiet", *infer_extra]) == 0
         result = json.loads(weights.read_text())
-        result["diagnostics"].pop("time_s")  # the fit's wall time, the one field that depends on the run
+        result["diagnostics"].pop("time_s")  # the fit's wall time, which depends on the run
+        result["settings"].pop("n_jobs")  # the setting as given: the cluster's workers, not local processes
         outputs[where] = strokes.read_bytes(), result
     assert outputs["cluster"][0] == outputs["local"][0]  # the stroke tables, byte for byte
     assert outputs["cluster"][1] == outputs["local"][1]
