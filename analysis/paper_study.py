@@ -58,8 +58,8 @@ def main() -> None:
         summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
         figures = args.docs / "figures"
         figures.mkdir(parents=True, exist_ok=True)
-        for old in figures.glob("*.png"):
-            old.unlink()
+        for old in FIGURES:  # this script's figures only (other studies keep theirs here too)
+            (figures / old).unlink(missing_ok=True)
         drawn = sorted(p.name for p in (out / "figures").glob("*.png"))
         for name in drawn:
             shutil.copyfile(out / "figures" / name, figures / name)
