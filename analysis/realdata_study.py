@@ -90,7 +90,7 @@ def main() -> None:
             continue
         strokes = pp.load("lyon", path).strokes
         study(f"Lyon: {label}", "lyon_" + ("macao" if "Macao" in label else "lebrun_ma_long"), strokes,
-              lambda s: build_report(s, name=label, bootstrap=args.bootstrap, n_jobs=args.n_jobs), lines)
+              lambda s, name=label: build_report(s, name=name, bootstrap=args.bootstrap, n_jobs=args.n_jobs), lines)
     (DOCS / "realdata_study.md").write_text("\n".join(lines) + "\n", encoding="utf-8")
     print(json.dumps({"wrote": str(DOCS / "realdata_study.md")}))
 
