@@ -100,7 +100,9 @@ def _study(text: str, summary: dict, elapsed: float, command: str) -> str:
              f"`{summary['scenario']}` scenario: experts {', '.join(summary['experts'])} against the naive players "
              f"{', '.join(summary['novices'])}. The simulation knows every player's reward and horizon, so every",
              f"answer below is checked against the truth. The run took {elapsed:.0f} s (cached parts included) on "
-             "this machine.", "", "## What the coach reads", "", "```", text.strip(), "```", "",
+             "this machine.", "", "## What the coach reads", "", "```",
+             "\n".join(line if not line.startswith("Report: ") else "Report: demo-output/index.html"
+                       for line in text.strip().splitlines()), "```", "",
              "## How well the experts' reward is recovered, per method and horizon", "",
              "Cosine of the learned to the true reward (standardised, cells centred; 1 is perfect), the experts "
              "fitted together against the naive players:", "",
@@ -111,7 +113,7 @@ def _study(text: str, summary: dict, elapsed: float, command: str) -> str:
     lines += ["", "Each expert alone (RE at its true horizon):", "", "| expert | H | cosine | strongest weights |",
               "|---|---|---|---|"]
     for expert, alone in summary["rewards"]["experts_alone"].items():
-        strongest = ", ".join(f"{k} {v:+.2f}" for k, v in list(alone["strongest_per_std"].items())[:3])
+        strongest = ", ".join([f"{k} {v:+.2f}" for k, v in alone["strongest_per_std"].items() if v][:3]) or "none"
         lines.append(f"| {expert} | {alone['horizon']} | {alone['cosine_to_truth']:+.2f} | {strongest} |")
     lines += ["", "## How far ahead each player plans", "",
               "| player | true H | picked | reason |", "|---|---|---|---|"]
