@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import hashlib
 import json
 import time
 import warnings
@@ -40,9 +39,10 @@ from pingpong_irl.errors import FitError
 from pingpong_irl.irl.weights import centre_cells
 from pingpong_irl.sim import load_scenario, simulate
 from pingpong_irl.sim.scenario import Match
+from pingpong_irl.studies.simulation_cache import _key, cache_folder
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "pingpong_irl" / "scenarios"
-CACHE = Path.home() / ".cache" / "pingpong-irl-bench"
+CACHE = cache_folder() / "recovery"
 OUTCOMES = ("won", "lost")
 METHODS = {
     "re": lambda h: RelativeEntropyIRL(horizon=h, random_state=0),
@@ -85,7 +85,7 @@ def simulated(name: str, player: str, left: bool, opponent: str, strokes_needed:
     rallies = max(strokes_needed // 2, 60)
     while True:
         scenario, profile = player_scenario(name, player, left, opponent, rallies, seed)
-        key = hashlib.sha1(json.dumps([scenario.to_dict(), seed]).encode()).hexdigest()[:16]
+        key = _key(json.dumps(scenario.to_dict(), sort_keys=True, default=str).encode(), seed)[:16]
         path = cache / f"{scenario.name}_s{seed}_r{rallies}_{key}.parquet"
         if path.exists():
             strokes = pd.read_parquet(path)
@@ -130,26 +130,28 @@ def score(truth: dict, est) -> dict:
 
 
 def run_cell(task: dict, cache: Path, methods: list[str]) -> list[dict]:
-    """Fit every method at H = 1 and the true horizon on one (player, opponent, seed, size) and score them."""
+    """Fit every method at H = 1 and the true horizon on one (player, opponent, seed) at each size and score them."""
     warnings.simplefilter("ignore")
-    strokes, profile = simulated(task["file"], task["player"], task["left"], task["opponent"], task["max_size"],
+    strokes, profile = simulated(task["file"], task["player"], task["left"], task["opponent"], max(task["sizes"]),
                                  task["seed"], cache)
-    part = first_strokes(strokes, profile.id, task["size"])
     truth = dict(profile.weights)
     rows = []
-    for horizon in sorted({1, profile.horizon}):
-        for method in methods:
-            row = {**{k: task[k] for k in ("file", "opponent", "seed", "size")}, "player": profile.id,
-                   "left": profile.handedness == "left", "true_horizon": profile.horizon, "horizon": horizon,
-                   "method": method, "strokes": int((part["hitter"] == profile.id).sum())}
-            started = time.perf_counter()
-            try:
-                est = METHODS[method](horizon).fit(part, profile.id, ["random"] if "players" in method else None)
-                row.update(score(truth, est))
-            except FitError as exc:
-                row["error"] = str(exc)
-            row["seconds"] = round(time.perf_counter() - started, 2)
-            rows.append(row)
+    for size in task["sizes"]:
+        part = first_strokes(strokes, profile.id, size)
+        for horizon in sorted({1, profile.horizon}):
+            for method in methods:
+                row = {**{k: task[k] for k in ("file", "opponent", "seed")}, "size": size, "player": profile.id,
+                       "left": profile.handedness == "left", "true_horizon": profile.horizon, "horizon": horizon,
+                       "method": method, "strokes": int((part["hitter"] == profile.id).sum())}
+                started, cpu = time.perf_counter(), time.process_time()
+                try:
+                    est = METHODS[method](horizon).fit(part, profile.id, ["random"] if "players" in method else None)
+                    row.update(score(truth, est))
+                except FitError as exc:
+                    row["error"] = str(exc)
+                row["seconds"] = round(time.perf_counter() - started, 2)
+                row["cpu_seconds"] = round(time.process_time() - cpu, 2)
+                rows.append(row)
     return rows
 
 
@@ -217,8 +219,8 @@ def main() -> None:
     seeds = args.seeds or (5 if args.full else 3)
     sizes = args.sizes or ([300, 1000, 3000] if args.full else [300, 800])
     players = [p for p in grid_players(args.full) if args.players is None or p[1] in args.players]
-    tasks = [{"file": f, "player": p, "left": left, "opponent": o, "seed": 100 + s, "size": n, "max_size": max(sizes)}
-             for f, p, left in players for o in args.opponents for s in range(seeds) for n in sizes]
+    tasks = [{"file": f, "player": p, "left": left, "opponent": o, "seed": 100 + s, "sizes": sizes}
+             for f, p, left in players for o in args.opponents for s in range(seeds)]
     started = time.perf_counter()
     if args.from_rows:
         rows = pd.concat([pd.read_json(path, lines=True) for path in args.from_rows], ignore_index=True)
