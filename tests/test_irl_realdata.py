@@ -8,13 +8,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pingpong_irl import FitWarning, RelativeEntropyIRL
+from pingpong_irl import FitWarning
 from pingpong_irl.cli import main
 
 DATA = Path(os.environ.get("PINGPONG_IRL_DATA", Path(__file__).resolve().parents[2] / "shared" / "data"))
-SONY_PLAYERS = ("Elite A", "Elite B", "Elite C", "Elite D", "Elite E", "Pro 1", "Pro 2")
-ROBOT_REASON = ("measured: the robot's learned won is below its lost (raw -3.8 against -3.7 per unit at the "
-                "defaults): it picks shots less likely to win than its sampled alternatives; docs/rewards.md")
+SONY_PLAYERS = ("robot", "Elite A", "Elite B", "Elite C", "Elite D", "Elite E", "Pro 1", "Pro 2")
+SONY_MISSES = {("Elite C", "mms"): "won -1.69 against lost -0.94 (raw)",
+               ("Elite C", "mmg"): "won -2.35 against lost -0.31 (raw)",
+               ("Elite D", "mmg"): "won -0.40 against lost -0.15 (raw)"}
+"""Player and method whose default fit still has won ≤ lost (measured, random_state 0; docs/rewards.md, what remains
+unmet): the margins rank these players' own shots above alternatives more likely to win."""
 
 
 def _data(*parts) -> Path:
@@ -31,14 +34,23 @@ def sony():
     return strokes
 
 
+def _sony_cases():
+    for player in SONY_PLAYERS:
+        for method in ("re", "mms", "mmg"):
+            reason = SONY_MISSES.get((player, method))
+            marks = [pytest.mark.xfail(strict=True, reason=f"measured: {reason}")] if reason else []
+            yield pytest.param(player, method, marks=marks, id=f"{player}-{method}")
+
+
 @pytest.mark.realdata
 @pytest.mark.slow
-@pytest.mark.parametrize("player", [*SONY_PLAYERS, pytest.param("robot", marks=pytest.mark.xfail(
-    strict=False, reason=ROBOT_REASON))])
-def test_every_sony_player_fitted_alone_values_winning_above_failing(sony, player):
+@pytest.mark.parametrize("player, method", list(_sony_cases()))
+def test_every_sony_player_fitted_alone_values_winning_above_failing(sony, player, method):
+    from pingpong_irl.irl.infer import make_estimator
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FitWarning)
-        est = RelativeEntropyIRL(horizon=1, random_state=0).fit(sony, player)
+        est = make_estimator(method, horizon=1, random_state=0).fit(sony, player)
     assert est.raw_weights_["won"] > est.raw_weights_["lost"], est.raw_weights_[["won", "lost"]]
 
 

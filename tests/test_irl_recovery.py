@@ -145,3 +145,57 @@ def test_re_sampled_recovers_a_simulated_players_reward(simulated):
     players = RelativeEntropyIRL(horizon=1, alternatives="players").fit(strokes, "attacker")
     assert reward_cosine(truth, players.raw_weights_, players.feature_scale_["std"]) < reward_cosine(
         truth, est.raw_weights_, est.feature_scale_["std"])
+
+
+# --- against a skilled opponent ----------------------------------------------------------
+
+SKILLED = """
+[simulation]
+seed = 7
+
+[[players]]
+id = "opponent"
+horizon = 1
+rationality = 5.0
+execution_noise = 0.05
+weights = { cell_long_mid = 0.3, opp_distance = 0.5, won = 3.0, lost = -3.0 }
+
+[[players]]
+id = "subject"
+horizon = 1
+rationality = 8.0
+execution_noise = 0.045
+max_speed = 26.0
+weights = { cell_long_bh = 0.6, cell_short_fh = -0.5, opp_distance = 1.2, elbow_distance = -0.6, ball_speed = 0.08, \
+angle_elevation = -1.0, won = 3.0, lost = -3.0 }
+
+[[matches]]
+players = ["subject", "opponent"]
+rallies = 250
+"""
+
+
+@pytest.fixture(scope="module")
+def skilled():
+    import tomllib
+
+    from pingpong_irl.sim import parse_scenario, simulate
+
+    return simulate(parse_scenario(tomllib.loads(SKILLED)), n_jobs=2)
+
+
+@pytest.mark.slow
+def test_every_method_recovers_a_player_against_a_skilled_opponent(skilled):
+    # The opponent plans too (rationality 5), so the subject's states and outcomes are not a feeder's.
+    # Measured (seed 7, 536 subject strokes): see the figures in the assertion message when it fails;
+    # the recovery grid and its medians are in docs/rewards.md.
+    truth = skilled.truth["players"]["subject"]["weights"]
+    cosines, signs = {}, {}
+    for name, est in {"re": RelativeEntropyIRL(horizon=1, random_state=0),
+                      "mms": MaxMarginStateIRL(horizon=1, random_state=0),
+                      "mmg": MaxMarginGameIRL(horizon=1, random_state=0)}.items():
+        est.fit(skilled.strokes, "subject")
+        cosines[name] = round(reward_cosine(truth, est.raw_weights_, est.feature_scale_["std"]), 3)
+        signs[name] = (est.raw_weights_["won"] > 0 > est.raw_weights_["lost"])
+    assert cosines["re"] >= 0.9 and min(cosines["mms"], cosines["mmg"]) >= 0.7, cosines
+    assert all(signs.values()), signs

@@ -98,6 +98,11 @@ class OutcomeModel:
                         "net": int(net.sum()), "strokes": int(len(rows))}
         return self
 
+    @property
+    def won_is_constant(self) -> bool:
+        """Whether a fold's winner model is a constant rate (too few strokes): ``won`` is then a fixed share of 1 − ``lost``."""
+        return any(isinstance(model, _Rate) for model in self.won_)
+
     def sigma(self, shots: StrokeShots, rows: np.ndarray, speed: np.ndarray) -> np.ndarray:
         """Give the execution error σ [m] of shots at ``speed`` (n, k) at the strokes on ``rows``."""
         p_out = self._by_fold(self.out_, shots, rows, self._rate_inputs(shots, rows, speed), speed.shape)

@@ -184,8 +184,19 @@ def fit_choice_sets(alternatives, data, horizon: int, scale_and_select, rng: np.
     rows = np.concatenate([expert_rows, baseline_rows])
     scale, keep = scale_and_select(data.windows[rows], data.names, cells_vary=True)
     names = [data.names[i] for i in keep]
-    sampler.fit(data.strokes, select_columns(data.values, keep), data.members, rows, expert_rows, int(horizon),
-                int(rng.integers(2**31)))
+    seed = int(rng.integers(2**31))
+    sampler.fit(data.strokes, select_columns(data.values, keep), data.members, rows, expert_rows, int(horizon), seed)
+    if "won" in names and "lost" in names and sampler.outcomes_.won_is_constant:
+        # won = P(in)·rate and lost = 1 − P(in): only one combination of their weights is identified, and the fit
+        # drifts along the other (Lyon's Macao file: won +47 per std with lost +11).
+        warnings.warn(f"feature 'won': {sampler.outcomes_.counts_['landed']} landed balls are too few to learn where "
+                      f"winners come from (a fixed winner rate), so won cannot be told apart from lost: left out.",
+                      FitWarning, stacklevel=4)
+        keep = [i for i in keep if data.names[i] != "won"]
+        names = [data.names[i] for i in keep]
+        scale = scale.select(names)
+        sampler.fit(data.strokes, select_columns(data.values, keep), data.members, rows, expert_rows, int(horizon),
+                    seed)
     sets = sampler.choice_sets(data.strokes, expert_rows, names, rng)
     if len(sets.rows) < MIN_CHOICE_SETS:
         raise FitError(f"experts: {len(sets.rows)} of {len(expert_rows)} rally strokes give a choice set (a recorded "
