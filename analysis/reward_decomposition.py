@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import json
 import tomllib
 import warnings
 from pathlib import Path
@@ -41,6 +42,7 @@ from pingpong_irl import RelativeEntropyIRL, reward_cosine
 from pingpong_irl.irl import ShotSampler, outcomes, shots
 from pingpong_irl.sim import parse_scenario, simulate
 from pingpong_irl.sim.planning import MAX_TOPSPIN, Situation, assess, shots_to, speed_cap
+from pingpong_irl.studies.simulation_cache import _key, cache_folder
 
 REPO = Path(__file__).resolve().parents[1]
 BEGIN, END = "<!-- begin decomposition (analysis/reward_decomposition.py) -->", "<!-- end decomposition -->"
@@ -212,7 +214,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--rallies", type=int, default=300)
-    parser.add_argument("--cache", type=Path, default=Path.home() / ".cache" / "pingpong-irl-bench")
+    parser.add_argument("--cache", type=Path, default=cache_folder() / "decomposition")
     parser.add_argument("--out", type=Path, default=REPO / "docs" / "rewards.md")
     args = parser.parse_args()
     warnings.simplefilter("ignore")
@@ -229,7 +231,8 @@ def main() -> None:
                                        matches=(dataclasses.replace(base.matches[0], rallies=args.rallies),))
         runs, sizes = [], []
         for seed in range(args.seeds):
-            path = args.cache / f"decomposition_h{horizon}_r{args.rallies}_s{200 + seed}.parquet"
+            key = _key(json.dumps(scenario.to_dict(), sort_keys=True, default=str).encode(), 200 + seed)[:12]
+            path = args.cache / f"decomposition_h{horizon}_r{args.rallies}_s{200 + seed}_{key}.parquet"
             if not path.exists():  # simulations are cached outside the repository
                 args.cache.mkdir(parents=True, exist_ok=True)
                 simulate(scenario, seed=200 + seed).strokes.to_parquet(path)

@@ -64,6 +64,8 @@ def infer(strokes: Path, method: str, horizon: int, experts: list[str], work: Pa
 
 
 def _signs(weights: dict) -> str:
+    if "won" not in weights or "lost" not in weights:
+        return "won or lost left out (see the fit's notes)"
     won, lost = weights["won"]["raw"], weights["lost"]["raw"]
     mark = lambda f: "?" if weights[f]["uncertain"] else ""  # noqa: E731
     verdict = "won > lost" if won > lost else "**won ≤ lost**"

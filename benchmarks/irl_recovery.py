@@ -169,6 +169,25 @@ def medians(rows: pd.DataFrame) -> pd.DataFrame:
     return table.round(3).reset_index()
 
 
+def headline(rows: pd.DataFrame) -> list[str]:
+    """Give the requirement's figures: skilled opponents at 600–1,000 strokes, median cosine and sign agreement."""
+    done = rows.dropna(subset=["cosine"])
+    part = done[(done["opponent"] == "skilled") & done["size"].between(600, 1000)]
+    if part.empty:
+        return []
+    out = ["**Against skilled opponents at 600–1,000 expert strokes** (every player and seed of the grid):", ""]
+    at_true = part["horizon"] == part["true_horizon"]
+    for kind, fits in (("H = 1", part[part["horizon"] == 1]), ("the true H", part[at_true])):
+        cells = []
+        for method, group in fits.groupby("method"):
+            cells.append(f"{method} median cosine {group['cosine'].median():.3f} "
+                         f"(style {group['style_cosine'].median():.3f}), "
+                         f"won/lost signs right in {int(group['signs'].sum())} of {len(group)} fits, "
+                         f"top-3 {group['top3'].median():.2f}")
+        out.append(f"- fitted at {kind}: " + "; ".join(cells) + ".")
+    return out
+
+
 BEGIN, END = "<!-- begin recovery (benchmarks/irl_recovery.py) -->", "<!-- end recovery -->"
 
 
@@ -179,9 +198,9 @@ def write_markdown(path: Path, table: pd.DataFrame, rows: pd.DataFrame) -> None:
             f"{rows['player'].nunique()} players ({', '.join(sorted(rows['player'].unique()))}), up to {seeds} seeds "
             "per cell; median cosine (every feature), median style cosine (won and lost left out), share of fits "
             "whose won and lost have the true signs, share whose learned "
-            "won exceeds lost, median top-3 agreement, median seconds per fit (a loaded shared machine).", "",
-            "| cell | strokes | fitted H | method | fits | cosine | style cosine | signs | won > lost | top-3 | s |",
-            "|---|---|---|---|---|---|---|---|---|---|---|"]
+            "won exceeds lost, median top-3 agreement, median seconds per fit (a loaded shared machine).", ""]
+    head += headline(rows) + [""] + ["| cell | strokes | fitted H | method | fits | cosine | style cosine | signs | "
+                                     "won > lost | top-3 | s |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     body = [f"| {r.cell} | {r.size} | {r.horizon_kind} | {r.method} | {r.fits} | {r.cosine:.3f} | "
             f"{r.style_cosine:.3f} | {r.signs:.2f} | "
             f"{r.won_gt_lost:.2f} | {r.top3:.2f} | {r.seconds:.1f} |" for r in table.itertuples()]

@@ -100,7 +100,7 @@ class OutcomeModel:
 
     @property
     def won_is_constant(self) -> bool:
-        """Whether a fold's winner model is a constant rate (too few strokes): ``won`` is then a fixed share of 1 − ``lost``."""
+        """Whether a fold's winner model is a constant rate (too few strokes): won is then a share of 1 − lost."""
         return any(isinstance(model, _Rate) for model in self.won_)
 
     def sigma(self, shots: StrokeShots, rows: np.ndarray, speed: np.ndarray) -> np.ndarray:
