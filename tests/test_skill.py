@@ -11,7 +11,7 @@ from pingpong_irl.errors import FitError
 from pingpong_irl.sim import parse_scenario, simulate
 from pingpong_irl.strokes import write_strokes
 from pingpong_irl.studies.skill import classify_skill
-from pingpong_irl.studies.skill_folds import rallies_of, without_players
+from pingpong_irl.studies.skill_folds import IRLFolds, rallies_of, without_players
 from pingpong_irl.studies.skill_scores import RewardScorer, choose_threshold, rally_bootstrap
 from pingpong_irl.testing.skill import skill_scenario
 
@@ -21,7 +21,7 @@ FEATURES = ["cell_long_bh", "cell_mid_mid", "edge_side", "opp_distance", "ball_s
 
 @pytest.fixture(scope="module")
 def population():
-    data = skill_scenario(3, 3, 14, seed=3)
+    data = skill_scenario(4, 4, 12, seed=3)
     strokes = simulate(parse_scenario(data)).strokes
     labels = data["meta"]["skill"]
     return strokes, sorted(p for p, g in labels.items() if g == "expert"), \
@@ -71,22 +71,37 @@ def test_the_held_out_player_never_enters_its_own_fit(population):
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        study = classify_skill(strokes, experts, novices[:2], [novices[2]], alternatives="players",
+        study = classify_skill(strokes, experts, novices[:3], [novices[3]], alternatives="players",
                                features=FEATURES, baselines=False, reason_bootstrap=0, fit=fit, resamples=50)
-    labelled = experts + novices[:2]
-    assert set(study.irl.players) == set(labelled) and set(study.irl.unknown) == {novices[2]}
+    labelled = experts + novices[:3]
+    assert set(study.irl.players) == set(labelled) and set(study.irl.unknown) == {novices[3]}
     # Every fit lacks the unknown player; each held-out player is absent from the fits of its fold (the
     # outer fit and the inner ones that chose its threshold) and from no fit of the groups' own.
     for hitters, e, n in seen:
-        assert novices[2] not in hitters
+        assert novices[3] not in hitters
         assert not (hitters & set(labelled)) - e - n
     for player in labelled:
         assert any(player not in hitters for hitters, _, _ in seen)
-    # Held-out expert: its fold's fit and two inner folds (two experts, two novices left); held-out novice: one
-    # novice left, so no inner folds (the in-sample midpoint); and the model of every labelled player.
-    assert len(seen) == 3 * 3 + 2 * 1 + 1
+    # Held-out expert: its fold's fit and three inner folds (three experts and three novices left, each inner
+    # fit keeping two of each); held-out novice: two novices left, too few for inner fits (the in-sample
+    # midpoint); and the model of every labelled player.
+    assert len(seen) == 4 * (1 + 3) + 3 * 1 + 1
     rules = set(study.irl.rules)
     assert any(r.startswith("best cut of") for r in rules) and any(r.startswith("in-sample midpoint") for r in rules)
+
+
+def test_inner_folds_need_two_training_players_of_each_group_per_inner_fit(population):
+    strokes, experts, novices = population
+    folds = IRLFolds(RewardScorer("re", 1, "value", "players", tuple(FEATURES), 0), resamples=10)
+    calls = []
+    folds.fit = lambda train, e, n: calls.append((e, n)) or folds.scorer.fit(train, e, n)
+    fitted = folds.scorer.fit(strokes, experts[:2], novices)
+    # Two experts: an inner fit would keep one, so no inner fit runs and the rule says why.
+    _, rule = folds.threshold(strokes, experts[:2], novices, fitted, np.random.default_rng(0))
+    assert rule.startswith("in-sample midpoint") and calls == []
+    _, rule = folds.threshold(strokes, experts[:3], novices[:3], fitted, np.random.default_rng(0))
+    assert rule == "best cut of 6 inner held-out scores (3 player folds)"
+    assert all(len(e) == 2 and len(n) == 2 for e, n in calls) and len(calls) == 3
 
 
 def test_the_json_has_the_documented_shape(population):
@@ -132,13 +147,13 @@ def test_the_command_writes_the_study(tmp_path, population):
     path = tmp_path / "strokes.parquet"
     write_strokes(strokes, path)
     out = tmp_path / "skill.json"
-    assert main(["classify", str(path), "--experts", ",".join(experts), "--novices", ",".join(novices[:2]),
-                 "--unknown", novices[2], "--alternatives", "players", "--features", ",".join(FEATURES),
-                 "--quiet", "--json", str(out)]) == 0
+    assert main(["classify", str(path), "--experts", ",".join(experts), "--novices", ",".join(novices[:3]),
+                 "--unknown", novices[3], "--features", ",".join(FEATURES), "--bootstrap", "5", "--quiet",
+                 "--json", str(out)]) == 0
     result = json.loads(out.read_text())
-    assert set(result["players"]) == set(experts + novices[:2])
-    assert set(result["unknown"]) == {novices[2]}
-    assert result["unknown"][novices[2]]["predicted"] in ("expert", "novice")
+    assert set(result["players"]) == set(experts + novices[:3])
+    assert set(result["unknown"]) == {novices[3]}
+    assert result["unknown"][novices[3]]["predicted"] in ("expert", "novice")
     assert main(["classify", str(path), "--experts", ",".join(experts), "--novices", ",".join(novices),
                  "--quiet", "--json", str(out)]) == 2  # exists, no --force: a usage error
     assert main(["classify", str(path), "--experts", "nobody,x", "--novices", ",".join(novices), "--force",

@@ -28,6 +28,9 @@ def add(commands) -> None:
                      help="what the experts' shots are compared with: the novices' shots (the source study's "
                           "setting; default), or sampled alternatives at their states (about 20 times slower)")
     sub.add_argument("--features", metavar="NAMES", help="comma-separated features (default: all available)")
+    sub.add_argument("--bootstrap", type=non_negative_int, default=100, metavar="N",
+                     help="rally resamples of the reward fitted on every labelled player, for the intervals of what "
+                          "sets the experts apart (default 100; 0: none)")
     sub.add_argument("--seed", type=non_negative_int, default=0, help="random seed (default 0)")
     sub.add_argument("--n-jobs", type=int, default=None, metavar="N", help="parallel folds")
     sub.add_argument("--json", required=True, metavar="OUT", help="output JSON file")
@@ -49,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     features = [f.strip() for f in args.features.split(",") if f.strip()] if args.features else None
     study = classify_skill(strokes, args.experts, args.novices, args.unknown, method=args.method,
                            horizon=args.horizon, score=args.score, alternatives=args.alternatives, features=features,
-                           random_state=args.seed, n_jobs=args.n_jobs,
+                           random_state=args.seed, reason_bootstrap=args.bootstrap, n_jobs=args.n_jobs,
                            progress=None if args.quiet else progress("players"))
     json_output(args, study.to_dict(), inputs)
     say(args, study.summary())

@@ -151,7 +151,8 @@ def classify_skill(strokes: pd.DataFrame, experts, novices, unknown=None, *, met
     results = {c.name: _classification(c, table, pool, experts, novices, unknown, lopo[c.name], random_state)
                for c in classifiers}
     reason = make_estimator(method, horizon=int(horizon), alternatives=alternatives, bootstrap=int(reason_bootstrap),
-                            features=None if features is None else list(features), random_state=random_state)
+                            features=None if features is None else list(features), random_state=random_state,
+                            n_jobs=n_jobs)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         weights = reason.fit(pool, list(experts), list(novices)).result_.to_dict()["weights"]

@@ -29,6 +29,8 @@ from .skill_scores import RewardScorer, choose_threshold, mean_features, rally_b
 
 INNER_FOLDS = 3
 """Player folds inside the training players, for the IRL threshold."""
+INNER_KEEP = 2
+"""Fewest players of each group an inner fit keeps; with fewer, the in-sample midpoint is the threshold."""
 LOGISTIC_C = 1.0
 """Inverse L2 penalty of the statistics baseline (scikit-learn's default; few players, many features)."""
 
@@ -81,10 +83,17 @@ class IRLFolds:
         return _scored(fitted, strokes, player, threshold, rule, self.resamples, rng)
 
     def threshold(self, train, experts, novices, fitted, rng) -> tuple[float, str]:
-        """Give the fold's threshold from inner held-out scores, or the in-sample midpoint if a group has one player."""
+        """Give the fold's threshold from inner held-out scores, or the in-sample midpoint when labels are too few.
+
+        Inner folds need every inner fit to keep at least :data:`INNER_KEEP` players of each
+        group: a reward fitted on one expert says little about where the fold's own fit puts
+        a held-out player (on Sony Ace, 2 against 5, such inner cuts called two elite
+        amateurs experts; docs/skill.md).
+        """
         k = min(self.inner_folds, len(experts), len(novices))
-        if k < 2:
-            return _midpoint(fitted, train, experts, novices), "in-sample midpoint (a group has one training player)"
+        if k < 2 or min(len(g) - -(-len(g) // k) for g in (experts, novices)) < INNER_KEEP:
+            return _midpoint(fitted, train, experts, novices), (
+                f"in-sample midpoint (a group has fewer than {INNER_KEEP + 1} training players)")
         folds = {}
         for group in (experts, novices):
             for i, p in enumerate(rng.permutation(list(group))):
