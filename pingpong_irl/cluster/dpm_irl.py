@@ -61,7 +61,8 @@ class DPMIRL(ClusterEstimator):
     (:class:`~pingpong_irl.cluster.PlayerLikelihood`; None: the exact posterior);
     ``n_auxiliary`` m of algorithm 8; ``n_sweeps`` per chain of which ``burn_in``
     (default half) are discarded, every ``thin``-th kept; ``step_size`` the initial MALA
-    scale ε; ``birth_death`` the data-driven birth–death moves; ``dtype`` of the
+    scale ε; ``birth_death`` the data-driven birth–death moves; ``split_merge`` the number of
+    split-merge proposals per sweep (0: none); ``dtype`` of the
     candidate products ("float32" or "float64"); ``progress`` a tqdm bar per chain
     (None: when stderr is a terminal).
     """
@@ -70,12 +71,13 @@ class DPMIRL(ClusterEstimator):
         "alpha": positive, "alpha_prior": _gamma_prior_rule, "prior_scale": positive, "coarsening": positive_or_none,
         "n_auxiliary": ("int", 1, None), "n_sweeps": ("int", 2, None), "burn_in": ("int or None", 0, None),
         "thin": ("int", 1, None), "n_chains": ("int", 1, None), "step_size": positive, "birth_death": ("bool",),
+        "split_merge": ("int", 0, None),
         "dtype": float_dtype, "n_jobs": ("int or None", None, None), "progress": _progress_rule,
     }
 
     def __init__(self, *, alpha=1.0, alpha_prior=None, prior_scale=1.0, coarsening=100.0, n_auxiliary=2, n_sweeps=1000,
-                 burn_in=None, thin=1, n_chains=2, step_size=1.0, birth_death=True, dtype="float32", n_jobs=None,
-                 progress=None, random_state=None):
+                 burn_in=None, thin=1, n_chains=2, step_size=1.0, birth_death=True, split_merge=3, dtype="float32",
+                 n_jobs=None, progress=None, random_state=None):
         self.alpha = alpha
         self.coarsening = coarsening
         self.alpha_prior = alpha_prior
@@ -87,6 +89,7 @@ class DPMIRL(ClusterEstimator):
         self.n_chains = n_chains
         self.step_size = step_size
         self.birth_death = birth_death
+        self.split_merge = split_merge
         self.dtype = dtype
         self.n_jobs = n_jobs
         self.progress = progress
@@ -118,7 +121,8 @@ class DPMIRL(ClusterEstimator):
             raise ParameterError(f"DPMIRL: parameter 'burn_in' expected fewer than n_sweeps ({sweeps}), got {burn}.")
         prior = None if self.alpha_prior is None else tuple(float(v) for v in self.alpha_prior)
         return SamplerSettings(float(self.alpha), prior, float(self.prior_scale), int(self.n_auxiliary), sweeps,
-                               burn, int(self.thin), float(self.step_size), bool(self.birth_death))
+                               burn, int(self.thin), float(self.step_size), bool(self.birth_death),
+                               int(self.split_merge))
 
 
 def _summarise(traces, likelihood: PlayerLikelihood, sets, settings: SamplerSettings, params) -> ClusterResult:

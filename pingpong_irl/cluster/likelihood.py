@@ -100,6 +100,22 @@ class PlayerLikelihood:
             return out, grad
         return (out, own_out) if own is not None else out
 
+    def player(self, i: int, theta: np.ndarray, n_gradient: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """Give player i's (M,) log-likelihoods under rewards ``theta`` (M, d) and the gradients of the first rows.
+
+        One pass over player i's candidates only: what a sampler needs when only some
+        players' fits change (the gradients are (``n_gradient``, d)).
+        """
+        theta = np.atleast_2d(np.asarray(theta, dtype=float))
+        if not self._has[i]:
+            return np.zeros(len(theta)), np.zeros((n_gradient, self.d))
+        p, log_z = self._softmax(theta.astype(self.dtype), i, n_gradient)
+        value = theta @ self.observed[i] - self.power[i] * log_z.sum(axis=1)
+        if not n_gradient:
+            return value, np.zeros((0, self.d))
+        block = p[:n_gradient].reshape(n_gradient, -1)
+        return value, self.observed[i] - self.power[i] * (block @ self.flat[self.rows_of(i)])
+
     def evaluate_own(self, theta: np.ndarray) -> np.ndarray:
         """Give (P, m) log-likelihoods of each player under its own m rewards ``theta`` (P, m, d)."""
         return self.evaluate(np.zeros((0, self.d)), own=np.asarray(theta, dtype=float))[1]

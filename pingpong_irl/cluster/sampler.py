@@ -8,7 +8,8 @@ of the shared feature scale) and α. Every sweep leaves the posterior
 invariant and runs, in turn:
 
 1. One MALA step for every cluster reward at once (:mod:`pingpong_irl.cluster.mala`),
-   step εₖ = ε / √(1/σ² + nₖ) for a cluster with nₖ candidate sets, ε adapted in burn-in only.
+   step εₖ = ε / √(1/σ² + nₖ) for a cluster with nₖ candidate sets, ε adapted in burn-in only;
+   proposals are scored on the cluster's members, the other players only for accepted ones.
 2. Neal's (2000) algorithm 8: each player's label is drawn given the others', among the
    occupied clusters (weight n₋ᵢ,ₖ exp Lᵢ(θₖ)) and m auxiliary clusters whose rewards are
    fresh draws from the prior (weight α/m exp Lᵢ(φ)); a singleton's own reward is one of them.
@@ -22,7 +23,14 @@ invariant and runs, in turn:
    α G₀(θ) exp Lᵢ(θ) / qᵢ(θ) of a birth is an importance estimate of the singleton's
    marginal likelihood, so births and deaths compare clusterings with θ integrated out
    (how much faster the chains settle is measured in ``docs/clustering.md``).
-4. α from its Gamma prior's conditional (Escobar & West), when α is not fixed.
+4. Split-merge Metropolis-Hastings moves (``split_merge`` per sweep): an ordered pair of
+   players (i, j) is drawn; in one cluster, it is split into i's side and j's side (the
+   others allocated by how well i's or j's own mode explains them), else i's cluster is
+   merged into j's; the new rewards are drawn from the product of the members' Laplace
+   factors. Why: when two styles are merged early (a cluster reward between them), no
+   single player gains by leaving, so one-player moves alone leave chains stuck at
+   different numbers of clusters; a whole group moving at once is what undoes it.
+5. α from its Gamma prior's conditional (Escobar & West), when α is not fixed.
 
 The chain starts with every player in its own cluster at its own posterior mode.
 """
@@ -31,6 +39,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from math import lgamma
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -53,6 +62,7 @@ class SamplerSettings:
     thin: int = 1
     step_size: float = 1.0
     birth_death: bool = True
+    split_merge: int = 3
 
 
 @dataclass(frozen=True)
@@ -121,7 +131,12 @@ def _run(likelihood, modes, chol, settings, seed, progress, position) -> ChainTr
 
 
 class _State:
-    """The chain's state and its moves; L (P, K) and G (P, K, d) cache every player's fit to every cluster."""
+    """The chain's state and its moves.
+
+    ``L`` (P, K) caches every player's log-likelihood under every cluster reward; ``grad``
+    (P, d) each player's gradient at its own cluster's reward only (``fresh`` says which are
+    current), since the MALA step of cluster k needs its members' gradients and nobody else's.
+    """
 
     def __init__(self, likelihood, settings, modes, chol, rng):
         self.lik, self.s, self.rng = likelihood, settings, rng
@@ -129,12 +144,20 @@ class _State:
         self.var = float(settings.prior_scale) ** 2
         self.modes, self.chol = modes, chol
         self.log_det = 2.0 * np.log(np.diagonal(chol, axis1=1, axis2=2)).sum(axis=1)
+        # Each player's Laplace factor of its likelihood alone, N(mode, H⁻¹)/N(0, σ²I), in natural
+        # parameters: products of them are the split-merge moves' proposals for a group's reward.
+        self.h_lik = chol @ np.swapaxes(chol, 1, 2) - np.eye(likelihood.d) / self.var
+        self.h_mean = np.einsum("pij,pj->pi", chol @ np.swapaxes(chol, 1, 2), modes)
         p = likelihood.n_players
         self.c = np.arange(p)
         self.theta = modes.copy()
-        self.L, self.G = likelihood.evaluate(self.theta, gradient=True)
+        self.L = likelihood.evaluate(self.theta)
+        self.mode_fit = self.L.copy()  # L_l(mode of player i): the split moves' allocation
+        self.grad = np.zeros((p, likelihood.d))
+        self.fresh = np.zeros(p, dtype=bool)
         self.moves = {"births_proposed": 0, "births_accepted": 0, "deaths_proposed": 0, "deaths_accepted": 0,
-                      "auxiliary_openings": 0}
+                      "auxiliary_openings": 0, "splits_proposed": 0, "splits_accepted": 0, "merges_proposed": 0,
+                      "merges_accepted": 0}
 
     @property
     def k(self) -> int:
@@ -162,10 +185,10 @@ class _State:
     # --- assignments -------------------------------------------------------------------
 
     def sweep(self, step: float) -> np.ndarray:
-        """Run one sweep: MALA on the rewards, then the players' labels; give which rewards moved.
+        """Run one sweep: MALA on the rewards, the players' labels, split-merge; give which rewards moved.
 
         The auxiliary rewards and birth proposals do not depend on the state, so they are
-        drawn first and scored in the same pass over the candidates as the MALA proposals.
+        drawn first and scored in the same pass over the candidates as the accepted MALA rewards.
         """
         p, d, m = self.lik.n_players, self.lik.d, int(self.s.n_auxiliary)
         aux = self.rng.normal(0.0, np.sqrt(self.var), (p, m, d))
@@ -180,6 +203,12 @@ class _State:
             self._gibbs(i, aux[i], own_ll[i, :m])
             if births:
                 self._birth_death(i, star[i], own_ll[i, m])
+        for _ in range(int(self.s.split_merge) if p > 1 else 0):  # a loop over proposals: each one given the last
+            i, j = self.rng.choice(p, 2, replace=False)
+            if self.c[i] == self.c[j]:
+                self._split(int(i), int(j))
+            else:
+                self._merge(int(i), int(j))
         return accepted
 
     def _gibbs(self, i: int, aux: np.ndarray, aux_ll: np.ndarray) -> None:
@@ -194,7 +223,8 @@ class _State:
             log_w = np.concatenate([np.log(counts) + self.L[i], np.log(self.alpha / len(aux)) + aux_ll])
         choice = _categorical(log_w, self.rng)
         if choice < self.k:
-            self.c[i] = choice
+            if choice != a:
+                self.c[i], self.fresh[i] = choice, False
             if singleton and choice != a:
                 self._remove(a)
         elif not (singleton and choice == self.k):
@@ -222,45 +252,158 @@ class _State:
                      - self.log_prior(self.theta[a]) - self.L[i, a])
             if np.log(self.rng.random()) < log_r:
                 self.moves["deaths_accepted"] += 1
-                self.c[i] = j
+                self.c[i], self.fresh[i] = j, False
                 self._remove(a)
 
-    def _open(self, i: int, theta: np.ndarray) -> None:
-        """Give player i a new cluster with reward ``theta`` (its fit to every player computed)."""
-        column, grad = self.lik.evaluate(theta[None, :], gradient=True)
+    # --- split-merge -------------------------------------------------------------------
+
+    def _allocation(self, i: int, j: int, rest: np.ndarray) -> np.ndarray:
+        """Give, for the players ``rest``, the probability of joining i's side rather than j's in a split.
+
+        From how well each explains its shots by i's own mode against j's: fixed by the
+        data, so that a split's allocation probability is known when the reverse merge is scored.
+        """
+        diff = self.mode_fit[rest, i] - self.mode_fit[rest, j]
+        return 1.0 / (1.0 + np.exp(-np.clip(diff, -50.0, 50.0)))
+
+    def _group(self, members: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Give the mean and Cholesky factor of the precision of the product of the members' Laplace factors."""
+        precision = np.eye(self.lik.d) / self.var + self.h_lik[members].sum(axis=0)
+        factor = np.linalg.cholesky(precision)
+        return np.linalg.solve(precision, self.h_mean[members].sum(axis=0)), factor
+
+    def _log_group(self, group, theta: np.ndarray) -> float:
+        mean, factor = group
+        z = factor.T @ (theta - mean)
+        return float(-0.5 * len(theta) * np.log(2.0 * np.pi) + np.log(np.diagonal(factor)).sum() - 0.5 * z @ z)
+
+    def _draw(self, group) -> np.ndarray:
+        mean, factor = group
+        return mean + np.linalg.solve(factor.T, self.rng.standard_normal(len(mean)))
+
+    def _fits(self, players: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """Give (len(players), M) log-likelihoods of the listed players only under the rewards ``theta``."""
+        return np.stack([self.lik.player(int(q), theta)[0] for q in players]) if len(players) else \
+            np.zeros((0, len(theta)))
+
+    def _split(self, i: int, j: int) -> None:
+        """Propose to split i's cluster into i's side (a new cluster) and j's side, both rewards redrawn.
+
+        The others go to i's side with :meth:`_allocation`'s probabilities; each side's reward
+        is drawn from the product of its members' Laplace factors. The reverse move is the
+        merge of the same ordered pair, whose reward is drawn from the product over both sides.
+        """
+        self.moves["splits_proposed"] += 1
+        k = self.c[i]
+        members = np.flatnonzero(self.c == k)
+        rest = members[(members != i) & (members != j)]
+        to_i = self._allocation(i, j, rest)
+        u = self.rng.random(len(rest)) < to_i
+        side_i, side_j = np.append(rest[u], i), np.append(rest[~u], j)
+        gi, gj, gs = self._group(side_i), self._group(side_j), self._group(members)
+        ti, tj = self._draw(gi), self._draw(gj)
+        fit = self._fits(members, np.stack([ti, tj]))
+        on_i = np.isin(members, side_i)
+        log_target = (np.log(self.alpha) + lgamma(len(side_i)) + lgamma(len(side_j)) - lgamma(len(members))
+                      + self.log_prior(ti) + self.log_prior(tj) - self.log_prior(self.theta[k])
+                      + fit[on_i, 0].sum() + fit[~on_i, 1].sum() - self.L[members, k].sum())
+        log_forward = (np.log(to_i[u]).sum() + np.log1p(-to_i[~u]).sum() + self._log_group(gi, ti)
+                       + self._log_group(gj, tj))
+        if np.log(self.rng.random()) < log_target + self._log_group(gs, self.theta[k]) - log_forward:
+            self.moves["splits_accepted"] += 1
+            self._replace(k, tj)
+            self._open(side_i, ti)
+
+    def _merge(self, i: int, j: int) -> None:
+        """Propose to merge i's cluster into j's with a reward redrawn; the reverse of :meth:`_split`."""
+        self.moves["merges_proposed"] += 1
+        a, b = self.c[i], self.c[j]
+        side_i, side_j = np.flatnonzero(self.c == a), np.flatnonzero(self.c == b)
+        members = np.sort(np.concatenate([side_i, side_j]))
+        rest = members[(members != i) & (members != j)]
+        to_i = self._allocation(i, j, rest)
+        u = np.isin(rest, side_i)
+        gi, gj, gs = self._group(side_i), self._group(side_j), self._group(members)
+        ts = self._draw(gs)
+        fit = self._fits(members, ts[None, :])[:, 0]
+        log_target = (lgamma(len(members)) - np.log(self.alpha) - lgamma(len(side_i)) - lgamma(len(side_j))
+                      + self.log_prior(ts) - self.log_prior(self.theta[a]) - self.log_prior(self.theta[b])
+                      + fit.sum() - self.L[side_i, a].sum() - self.L[side_j, b].sum())
+        log_reverse = (np.log(to_i[u]).sum() + np.log1p(-to_i[~u]).sum() + self._log_group(gi, self.theta[a])
+                       + self._log_group(gj, self.theta[b]))
+        if np.log(self.rng.random()) < log_target + log_reverse - self._log_group(gs, ts):
+            self.moves["merges_accepted"] += 1
+            self.c[side_i] = b
+            self._replace(b, ts)
+            self._remove(a)
+
+    # --- cluster bookkeeping -----------------------------------------------------------
+
+    def _open(self, players, theta: np.ndarray) -> None:
+        """Give the players ``players`` (an index or indices) a new cluster with reward ``theta``."""
         self.theta = np.vstack([self.theta, theta[None, :]])
-        self.L = np.hstack([self.L, column])
-        self.G = np.concatenate([self.G, grad], axis=1)
-        self.c[i] = self.k - 1
+        self.L = np.hstack([self.L, self.lik.evaluate(theta[None, :])])
+        self.c[players] = self.k - 1
+        self.fresh[players] = False
+
+    def _replace(self, k: int, theta: np.ndarray) -> None:
+        """Give cluster k the reward ``theta`` (every player's fit to it recomputed)."""
+        self.theta[k] = theta
+        self.L[:, k] = self.lik.evaluate(theta[None, :])[:, 0]
+        self.fresh[self.c == k] = False
 
     def _remove(self, k: int) -> None:
         """Drop the (empty) cluster k and relabel the later ones."""
         self.theta = np.delete(self.theta, k, axis=0)
         self.L = np.delete(self.L, k, axis=1)
-        self.G = np.delete(self.G, k, axis=1)
         self.c[self.c > k] -= 1
 
     # --- rewards -----------------------------------------------------------------------
 
     def _rewards(self, step: float, own: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Give one MALA step to every cluster reward; give which moved and the players' fits to ``own``."""
-        member = np.zeros((self.lik.n_players, self.k))
-        member[np.arange(self.lik.n_players), self.c] = 1.0
-        sets = self.lik.counts @ member
+        """Give one MALA step to every cluster reward; give which moved and the players' fits to ``own``.
+
+        The acceptance of cluster k's proposal needs only its members' fits, so the proposals
+        are scored on members first (with gradients); every other player's fit is computed
+        for the accepted rewards only, in the pass that scores its own rewards ``own`` (P, m, d).
+        """
+        p, k = self.lik.n_players, self.k
+        for i in np.flatnonzero(~self.fresh):  # a loop over players whose cluster or reward changed
+            self.L[i, self.c[i]], self.grad[i] = (v[0] for v in self.lik.player(i, self.theta[self.c[i]], 1))
+        self.fresh[:] = True
+        sets = np.bincount(self.c, weights=self.lik.counts, minlength=k)
         steps = step / np.sqrt(1.0 / self.var + sets)
-        log_f = np.einsum("pk,pk->k", member, self.L) + self.log_prior(self.theta)
-        grad = np.einsum("pk,pkd->kd", member, self.G) - self.theta / self.var
-        cache = {}
+        rows = np.arange(p)
+        log_f = np.bincount(self.c, weights=self.L[rows, self.c], minlength=k) + self.log_prior(self.theta)
+        grad = _cluster_sum(self.c, self.grad, k) - self.theta / self.var
+        member = {}
 
         def target(proposal):
-            cache["L"], cache["G"], cache["own"] = self.lik.evaluate(proposal, gradient=True, own=own)
-            return (np.einsum("pk,pk->k", member, cache["L"]) + self.log_prior(proposal),
-                    np.einsum("pk,pkd->kd", member, cache["G"]) - proposal / self.var)
+            fits = [self.lik.player(i, proposal[self.c[i]], 1) for i in range(p)]  # a loop over players
+            member["L"] = np.array([f[0][0] for f in fits])
+            member["G"] = np.stack([f[1][0] for f in fits])
+            return (np.bincount(self.c, weights=member["L"], minlength=k) + self.log_prior(proposal),
+                    _cluster_sum(self.c, member["G"], k) - proposal / self.var)
 
         self.theta, _, _, accepted = mala_step(self.theta, log_f, grad, steps, target, self.rng)
-        self.L[:, accepted] = cache["L"][:, accepted]
-        self.G[:, accepted] = cache["G"][:, accepted]
-        return accepted, cache["own"]
+        moved = accepted[self.c]
+        self.L[moved, self.c[moved]] = member["L"][moved]
+        self.grad[moved] = member["G"][moved]
+        own_ll = np.zeros(own.shape[:2])
+        m = own.shape[1]
+        for i in range(p):  # a loop over players: accepted rewards of other clusters, then its own rewards
+            others = np.flatnonzero(accepted & (np.arange(k) != self.c[i]))
+            value = self.lik.player(i, np.vstack([self.theta[others], own[i]]))[0]
+            self.L[i, others] = value[:len(others)]
+            own_ll[i] = value[len(others):len(others) + m]
+        return accepted, own_ll
+
+
+def _cluster_sum(labels: np.ndarray, rows: np.ndarray, k: int) -> np.ndarray:
+    """Give (k, d): the rows summed by cluster label."""
+    out = np.zeros((k, rows.shape[1]))
+    np.add.at(out, labels, rows)
+    return out
 
 
 def _categorical(log_w: np.ndarray, rng: np.random.Generator) -> int:
