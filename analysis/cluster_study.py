@@ -1,6 +1,6 @@
 """Regenerate docs/clustering.md: style clustering on simulated style groups and on Sony Ace.
 
-Simulates three style scenarios once (kept outside the repository, in --data), builds
+Simulates three style scenarios once (kept in the simulation cache, $PINGPONG_IRL_CACHE), builds
 their candidate sets and measures, per method, the number of clusters found, the
 adjusted Rand index and the aNID against the true styles:
 
@@ -11,7 +11,7 @@ adjusted Rand index and the aNID against the true styles:
 
 With --bench, the speed figures of a ``benchmarks/cluster.py`` run (its JSON) are added.
 
-    python analysis/cluster_study.py [--data DIR] [--bench cluster.json] [--figures rows.json] [--out FILE]
+    python analysis/cluster_study.py [--sweeps N] [--bench cluster.json] [--figures rows.json] [--out FILE]
 """
 
 from __future__ import annotations
@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import tempfile
 import time
 import tomllib
 import warnings
@@ -30,15 +29,15 @@ import pandas as pd
 
 from pingpong_irl.cluster import DPMIRL, EMIRL, DPGMMClustering, adjusted_rand_index, anid
 from pingpong_irl.irl import candidate_sets
-from pingpong_irl.sim import load_scenario, parse_scenario, simulate
-from pingpong_irl.strokes import read_strokes, write_strokes
+from pingpong_irl.sim import load_scenario, parse_scenario
+from pingpong_irl.studies.simulation_cache import cached_simulation
 from pingpong_irl.testing.styles import style_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 SIZES = (400, 200, 100, 50)
 
 
-def scenarios(folder: Path) -> dict:
+def scenarios() -> dict:
     """Give {name: (strokes, groups, baseline)} for the three style scenarios, simulating what is not cached."""
     styles_toml = REPO / "simulator" / "styles.toml"
     made = {"styles.toml": (load_scenario(styles_toml),
@@ -47,13 +46,8 @@ def scenarios(folder: Path) -> dict:
                                        "12 players, ~400 strokes": (4, 180, 5)}.items():
         data = style_scenario(per, rallies, seed=seed)
         made[name] = (parse_scenario(data, name=name), data["meta"]["style_groups"], ["opponent", "random"])
-    out = {}
-    for name, (scenario, groups, baseline) in made.items():
-        path = folder / (name.replace(" ", "_").replace(",", "").replace("~", "") + ".parquet")
-        if not path.exists():
-            write_strokes(simulate(scenario, n_jobs=2).strokes, path, force=True)
-        out[name] = (read_strokes(path), groups, baseline)
-    return out
+    return {name: (cached_simulation(scenario, n_jobs=2)[0].strokes, groups, baseline)
+            for name, (scenario, groups, baseline) in made.items()}
 
 
 def scores(result, groups) -> dict:
@@ -186,20 +180,26 @@ def speed(bench: dict) -> str:
             "vectorised float32 s": r["vectorised_float32_s"], "ratio float64": r["ratio_float64"],
             "ratio float32": r["ratio_float32"]} for r in bench["likelihood"]]
     t = bench["target"]
+    cpu = f", {t['fit_cpu_s']:.1f} s of CPU" if "fit_cpu_s" in t else ""
+    during = (f", load average {t['load_average_during'][0]:.1f} at its end" if "load_average_during" in t else "")
+    prof = bench.get("profile")
+    profile_text = "" if prof is None else (
+        f"\nWhere a chain's time goes at the target size ({prof['sweeps']} sweeps under cProfile, "
+        f"{prof['ms_per_sweep']:.0f} ms per sweep with the profiler's overhead; shares of the chain's time, "
+        "the candidate products being part of the moves above them):\n\n"
+        + table([{"part": k, "share": v} for k, v in prof.items() if k not in ("sweeps", "chain_s", "ms_per_sweep")]))
     return (f"Load average {machine['load_average_before'][0]:.1f} before and {machine['load_average_after'][0]:.1f} "
             f"after the run on {machine['cpus']} cores (figures above 2 mean other work shared the cores, so "
             f"times are slower than on a quiet machine).\n\n" + table(rows) +
             "\nThe (players × rewards) log-likelihood matrix, vectorised against the plain loop over players and "
             "rewards (same run):\n\n" + table(lik) +
             f"\nTarget: {t['players']} players × {t['windows_per_player']} windows, {t['sweeps']} sweeps of one "
-            f"chain: {t['chain_s']:.1f} s in the chain ({t['fit_s']:.1f} s for the whole fit; target "
-            f"{t['target_s']:.0f} s).\n")
+            f"chain: {t['chain_s']:.1f} s in the chain ({t['fit_s']:.1f} s for the whole fit{cpu}{during}; target "
+            f"{t['target_s']:.0f} s).\n" + profile_text)
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--data", type=Path, default=Path(tempfile.gettempdir()) / "pingpong-irl-cluster",
-                        help="where simulated stroke tables are kept between runs (outside the repository)")
     parser.add_argument("--shared", type=Path, default=Path(os.environ.get("PINGPONG_IRL_DATA",
                                                                              REPO.parent / "shared" / "data")))
     parser.add_argument("--bench", type=Path, help="JSON printed by benchmarks/cluster.py")
@@ -234,8 +234,7 @@ def main(argv=None) -> int:
 def measure(args, figures: dict, save) -> dict:
     """Fill ``figures`` with what is not there yet (DP-GMM variants, DPM-IRL and EM, moves, shrinking strokes,
     Sony Ace), calling ``save`` after each part."""
-    args.data.mkdir(parents=True, exist_ok=True)
-    data = scenarios(args.data)
+    data = scenarios()
     sets = {name: candidate_sets(s, list(g), 1, baseline=b, random_state=0) for name, (s, g, b) in data.items()}
     if "dpgmm" not in figures:
         figures["dpgmm"] = {name: dpgmm_variants(sets[name], g) for name, (_, g, _) in data.items()}
@@ -273,10 +272,12 @@ def _move_rows(data, sets, sweeps) -> list[dict]:
     moves = []
     for name in ("styles.toml", "18 players, ~100 strokes"):
         groups = data[name][1]
-        for flag in (True, False):
-            model = DPMIRL(n_sweeps=sweeps, birth_death=flag, progress=False, random_state=0)
+        for label, params in (("split-merge and birth-death", {}),
+                              ("birth-death only", {"split_merge": 0}),
+                              ("neither (algorithm 8 alone)", {"split_merge": 0, "birth_death": False})):
+            model = DPMIRL(n_sweeps=sweeps, progress=False, random_state=0, **params)
             result = model.fit(sets[name], list(groups)).result_
-            row = {"scenario": name, "birth-death moves": "yes" if flag else "no (algorithm 8 alone)"}
+            row = {"scenario": name, "moves": label}
             for sweep in (10, 40, 100, 200):
                 row[f"K after {sweep} sweeps"] = " / ".join(str(int(t.n_clusters[sweep - 1])) for t in model.traces_)
             moves.append({**row, **scores(result, groups)})
@@ -324,12 +325,24 @@ k-means given K = 3 is the reference.
 ## DPM-IRL: the exact posterior against the coarsened one, and the EM baseline
 
 Players of one style here share a style but not identical weights, so with enough shots the exact
-posterior tells them apart and splits a style. The coarsened likelihood (each player's likelihood
+posterior can tell them apart and split a style. The coarsened likelihood (each player's likelihood
 to the power a/(a + n), Miller & Dunson 2019) bounds how much one player's shots can weigh.
+
+Since the simulator makes set-ups pay (a stretched stroke loses its topspin, the receiver is off
+balance), the attackers and placers of `styles.toml` (about 110–130 non-serve shots each) are
+harder to tell apart from their shots at H = 1. Laplace approximations of the marginal likelihood,
+coarsened at a = 100, put the true three styles only 4.2 nats above attackers and placers merged
+(29 nats without coarsening); the CRP prior (α = 1) favours the merged 6 + 3 partition by 3.4 nats,
+so the coarsened posterior itself is nearly balanced between K = 2 and K = 3. Before the split-merge
+moves, the two chains then settled one at K = 2 and one at K = 3 (split-R̂ infinite) and the MAP
+sample was the merged one (K = 2, ARI 0.50): once two styles share a cluster reward between them,
+no single player gains by leaving it, so one-player moves cannot undo the merge. The fault was the
+sampler's mixing, not the scenario (k-means and DP-GMM still separate the styles perfectly), so the
+fix is in the method: split-merge moves of whole groups (`split_merge` proposals per sweep).
 
 {s["dpm"]}
 Starting from every player alone, how fast the two chains reach the partition, with and
-without the birth–death moves (K of each chain):
+without the split-merge and birth–death moves (K of each chain):
 
 {s["moves"]}
 ## As the strokes per player shrink

@@ -77,6 +77,36 @@ def method_times(players: int, windows: int, sweeps: int) -> dict:
     return out
 
 
+def profile(sets, sweeps: int) -> dict:
+    """Give the share of a chain's time in each part of the sweep (cProfile, cumulative, one chain)."""
+    import cProfile
+    import pstats
+
+    from pingpong_irl.cluster.likelihood import PlayerLikelihood as Lik
+    from pingpong_irl.cluster.likelihood import laplace_proposals
+    from pingpong_irl.cluster.sampler import SamplerSettings, run_chain
+
+    lik = Lik(sets, dtype=np.float32, coarsening=100.0)
+    with threadpool_limits(limits=1, user_api="blas"):
+        modes, chol = laplace_proposals(lik, 1.0)
+    settings = SamplerSettings(n_sweeps=sweeps, burn_in=sweeps // 2)
+    prof = cProfile.Profile()
+    prof.enable()
+    run_chain(lik, modes, chol, settings, 0)
+    prof.disable()
+    stats = pstats.Stats(prof).stats
+    total = next(v[3] for k, v in stats.items() if k[2] == "_run")
+    parts = {"_rewards": "MALA (members' proposals, then accepted rewards and auxiliaries for all)",
+             "_gibbs": "Gibbs assignments (algorithm 8)", "_birth_death": "birth-death",
+             "_split": "split proposals", "_merge": "merge proposals", "_open": "opening clusters (all players' fits)",
+             "_softmax": "candidate products and exponentials (inside the above)"}
+    out = {"sweeps": sweeps, "chain_s": total, "ms_per_sweep": 1e3 * total / sweeps}
+    for name, label in parts.items():
+        cum = sum(v[3] for k, v in stats.items() if k[2] == name and "cluster" in k[0])
+        out[label] = cum / total
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a small grid and 100 sweeps at the target size")
@@ -90,10 +120,13 @@ def main(argv=None) -> int:
     target_sweeps = 100 if args.quick else 1000
     sets = sets_of(50, 500)
     model = DPMIRL(n_sweeps=target_sweeps, n_chains=1, n_jobs=1, progress=False, random_state=0)
+    cpu = time.process_time()
     total = timed(lambda: model.fit(sets))
     report["target"] = {"players": 50, "windows_per_player": 500, "sweeps": target_sweeps, "fit_s": total,
-                        "chain_s": model.traces_[0].seconds, "target_s": 60.0,
-                        "n_clusters_found": int(model.result_.n_clusters)}
+                        "fit_cpu_s": time.process_time() - cpu, "chain_s": model.traces_[0].seconds,
+                        "target_s": 60.0, "n_clusters_found": int(model.result_.n_clusters),
+                        "load_average_during": os.getloadavg()}
+    report["profile"] = profile(sets, 50 if args.quick else 200)
     report["machine"]["load_average_after"] = os.getloadavg()
     json.dump(report, sys.stdout, indent=2)
     print()

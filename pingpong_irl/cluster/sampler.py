@@ -257,14 +257,14 @@ class _State:
 
     # --- split-merge -------------------------------------------------------------------
 
-    def _allocation(self, i: int, j: int, rest: np.ndarray) -> np.ndarray:
-        """Give, for the players ``rest``, the probability of joining i's side rather than j's in a split.
+    def _allocation(self, i: int, j: int, rest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Give, for the players ``rest``, the log probabilities of joining i's side and j's side in a split.
 
         From how well each explains its shots by i's own mode against j's: fixed by the
         data, so that a split's allocation probability is known when the reverse merge is scored.
         """
         diff = self.mode_fit[rest, i] - self.mode_fit[rest, j]
-        return 1.0 / (1.0 + np.exp(-np.clip(diff, -50.0, 50.0)))
+        return -np.logaddexp(0.0, -diff), -np.logaddexp(0.0, diff)
 
     def _group(self, members: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Give the mean and Cholesky factor of the precision of the product of the members' Laplace factors."""
@@ -297,8 +297,8 @@ class _State:
         k = self.c[i]
         members = np.flatnonzero(self.c == k)
         rest = members[(members != i) & (members != j)]
-        to_i = self._allocation(i, j, rest)
-        u = self.rng.random(len(rest)) < to_i
+        to_i, to_j = self._allocation(i, j, rest)
+        u = np.log(self.rng.random(len(rest))) < to_i
         side_i, side_j = np.append(rest[u], i), np.append(rest[~u], j)
         gi, gj, gs = self._group(side_i), self._group(side_j), self._group(members)
         ti, tj = self._draw(gi), self._draw(gj)
@@ -307,7 +307,7 @@ class _State:
         log_target = (np.log(self.alpha) + lgamma(len(side_i)) + lgamma(len(side_j)) - lgamma(len(members))
                       + self.log_prior(ti) + self.log_prior(tj) - self.log_prior(self.theta[k])
                       + fit[on_i, 0].sum() + fit[~on_i, 1].sum() - self.L[members, k].sum())
-        log_forward = (np.log(to_i[u]).sum() + np.log1p(-to_i[~u]).sum() + self._log_group(gi, ti)
+        log_forward = (to_i[u].sum() + to_j[~u].sum() + self._log_group(gi, ti)
                        + self._log_group(gj, tj))
         if np.log(self.rng.random()) < log_target + self._log_group(gs, self.theta[k]) - log_forward:
             self.moves["splits_accepted"] += 1
@@ -321,7 +321,7 @@ class _State:
         side_i, side_j = np.flatnonzero(self.c == a), np.flatnonzero(self.c == b)
         members = np.sort(np.concatenate([side_i, side_j]))
         rest = members[(members != i) & (members != j)]
-        to_i = self._allocation(i, j, rest)
+        to_i, to_j = self._allocation(i, j, rest)
         u = np.isin(rest, side_i)
         gi, gj, gs = self._group(side_i), self._group(side_j), self._group(members)
         ts = self._draw(gs)
@@ -329,7 +329,7 @@ class _State:
         log_target = (lgamma(len(members)) - np.log(self.alpha) - lgamma(len(side_i)) - lgamma(len(side_j))
                       + self.log_prior(ts) - self.log_prior(self.theta[a]) - self.log_prior(self.theta[b])
                       + fit.sum() - self.L[side_i, a].sum() - self.L[side_j, b].sum())
-        log_reverse = (np.log(to_i[u]).sum() + np.log1p(-to_i[~u]).sum() + self._log_group(gi, self.theta[a])
+        log_reverse = (to_i[u].sum() + to_j[~u].sum() + self._log_group(gi, self.theta[a])
                        + self._log_group(gj, self.theta[b]))
         if np.log(self.rng.random()) < log_target + log_reverse - self._log_group(gs, ts):
             self.moves["merges_accepted"] += 1
