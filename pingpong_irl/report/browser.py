@@ -1,7 +1,7 @@
 """Rendering a report page in headless Chromium: its screenshot, its DOM and its console errors.
 
 Used by the tests (the page must load with no console error and every image must
-decode) and by ``analysis/gallery.py`` (the screenshot in ``docs/``). Chromium is found
+decode) and by ``analysis/paper_study.py`` (the screenshot in ``docs/``). Chromium is found
 on the PATH (``chromium``, ``chromium-browser``, ``google-chrome``); without it
 :func:`find_chromium` gives None and callers skip with that reason.
 """
