@@ -5,7 +5,11 @@ temporary folder: the cold run simulates, runs every study and writes the report
 reruns into the same folder. The cold run's own step timings (``summary.json``) say where the
 time goes. Prints JSON.
 
-    python benchmarks/demo.py [--scenario paper] [--quick] [--n-jobs 2]
+    python benchmarks/demo.py [--scenario paper] [--quick] [--n-jobs 2] [--cache DIR]
+
+``--cache DIR`` uses that cache folder instead of an empty one (after ``analysis/paper_study.py``
+has filled the default cache, ``--cache ~/.cache/pingpong-irl`` measures two warm runs; the first
+run is reported as cold only when its cache folder started empty).
 """
 
 from __future__ import annotations
@@ -40,10 +44,13 @@ def main() -> None:
     parser.add_argument("--scenario", default="paper")
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--n-jobs", type=int, default=2)
+    parser.add_argument("--cache", type=Path, default=None, help="cache folder (default: a new, empty one)")
     args = parser.parse_args()
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
-        env = {**os.environ, "PINGPONG_IRL_CACHE": str(Path(tmp) / "cache")}
+        cache = args.cache.expanduser() if args.cache else Path(tmp) / "cache"
+        started_empty = not (cache / "demo").is_dir() or not any((cache / "demo").iterdir())
+        env = {**os.environ, "PINGPONG_IRL_CACHE": str(cache)}
         out = Path(tmp) / "demo"
         argv = ["demo", "--scenario", args.scenario, "--out", str(out), "--n-jobs", str(args.n_jobs), "--quiet",
                 *(["--quick"] if args.quick else [])]
@@ -52,8 +59,9 @@ def main() -> None:
         warm = run(argv, env)
     print(json.dumps({
         "benchmark": "demo", "scenario": args.scenario, "quick": args.quick, "n_jobs": args.n_jobs,
-        "cold": cold, "warm": warm, "cold_steps_s": steps,
-        "targets": {"cold_under_180_s": cold["wall_s"] < 180, "warm_under_60_s": warm["wall_s"] < 60},
+        "first_run_was_cold": started_empty, "first": cold, "warm": warm, "first_run_steps_s": steps,
+        "targets": {"cold_under_180_s": cold["wall_s"] < 180 if started_empty else None,
+                    "warm_under_60_s": warm["wall_s"] < 60},
         "cores": os.cpu_count(), "load_average_before": [round(v, 2) for v in load_before],
         "load_average_after": [round(v, 2) for v in os.getloadavg()], "python": platform.python_version(),
     }, indent=2))
