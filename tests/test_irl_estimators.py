@@ -207,6 +207,17 @@ def test_re_sampled_with_an_expert_who_plays_at_random_warns_of_zero_weights():
 
 # --- solvers -----------------------------------------------------------------------------
 
+def test_a_fit_that_did_not_converge_says_so_in_every_output(toy):
+    est = RelativeEntropyIRL(horizon=1, max_iter=1, features=TOY_FEATURES, random_state=0)
+    with pytest.warns(FitWarning, match="stopped before converging"):
+        est.fit(toy.strokes, "expert")
+    result = est.result_.to_dict()
+    assert result["diagnostics"]["converged"] is False
+    assert any("stopped before converging" in w for w in result["diagnostics"]["warnings"])  # the JSON
+    assert "NOT CONVERGED" in est.summary() and "warning: RE: L-BFGS-B stopped before converging" in est.summary()
+    assert np.all(np.isfinite(est.weights_))  # never NaN weights, converged or not
+
+
 def test_a_failing_first_solver_falls_back_to_the_next(toy):
     est = _fit("mms_soft", toy.strokes, solvers=("NOT_A_SOLVER", "SCS"))
     assert est.diagnostics_["solver"] == "SCS" and est.diagnostics_["status"].startswith("optimal")

@@ -93,6 +93,8 @@ class IRLResult:
                  f"windows: {d.get('n_windows')} expert, {d.get('n_baseline')} baseline; "
                  f"solver {d.get('solver')} ({d.get('status')}), {d.get('iterations')} iterations, "
                  f"objective {_fmt(d.get('objective'))}, {_fmt(d.get('time_s'))} s"]
+        if d.get("converged") is False:
+            lines.append("NOT CONVERGED: the solver stopped before its optimum, so the weights may be off")
         if d.get("ess") is not None:
             lines.append(f"effective sample size {_fmt(d['ess'])}; gradient norm {_fmt(d.get('gradient_norm'))}")
         frame = self.to_frame()
