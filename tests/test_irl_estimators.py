@@ -1,6 +1,5 @@
 """The estimators as users meet them: scikit-learn's rules, reported weights, edge cases, solvers, bootstrap."""
 
-import warnings
 
 import numpy as np
 import pandas as pd
@@ -22,6 +21,8 @@ from pingpong_irl.errors import FitError, ParameterError
 from pingpong_irl.irl import ShotSampler
 from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
 
+from conftest import tolerated_fit_warnings
+
 FAST_RE = dict(alternatives=ShotSampler(n_alternatives=8), random_state=0)
 FAST_SAMPLED = dict(alternatives=ShotSampler(n_alternatives=6, n_aims=4), random_state=0)
 ESTIMATORS = {
@@ -41,9 +42,9 @@ def toy():
 
 
 @pytest.fixture(autouse=True)
-def _quiet():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FitWarning)
+def _small_fits_may_warn():
+    """Small fits may say they are unreliable; a fit that did not converge fails the test."""
+    with tolerated_fit_warnings():
         yield
 
 
@@ -205,6 +206,17 @@ def test_re_sampled_with_an_expert_who_plays_at_random_warns_of_zero_weights():
 
 
 # --- solvers -----------------------------------------------------------------------------
+
+def test_a_fit_that_did_not_converge_says_so_in_every_output(toy):
+    est = RelativeEntropyIRL(horizon=1, max_iter=1, features=TOY_FEATURES, random_state=0)
+    with pytest.warns(FitWarning, match="stopped before converging"):
+        est.fit(toy.strokes, "expert")
+    result = est.result_.to_dict()
+    assert result["diagnostics"]["converged"] is False
+    assert any("stopped before converging" in w for w in result["diagnostics"]["warnings"])  # the JSON
+    assert "NOT CONVERGED" in est.summary() and "warning: RE: L-BFGS-B stopped before converging" in est.summary()
+    assert np.all(np.isfinite(est.weights_))  # never NaN weights, converged or not
+
 
 def test_a_failing_first_solver_falls_back_to_the_next(toy):
     est = _fit("mms_soft", toy.strokes, solvers=("NOT_A_SOLVER", "SCS"))

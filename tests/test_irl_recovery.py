@@ -8,14 +8,15 @@ MMS source 0.83, MMS soft 0.97, MMG 0.84, RE with the random player's windows 0.
 sampled fitted with H = 2 0.94 (see benchmarks/irl.py for more seeds and sizes).
 """
 
-import warnings
 
 import numpy as np
 import pytest
 
-from pingpong_irl import FitWarning, MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, reward_cosine
+from pingpong_irl import MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, reward_cosine
 from pingpong_irl.irl import ShotSampler
 from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
+
+from conftest import tolerated_fit_warnings
 
 SCENARIO = {"cell_long_bh": 0.45, "cell_long_mid": 0.15, "cell_short_fh": -0.35, "cell_short_mid": -0.25,
             "edge_end": -0.25, "opp_distance": 0.4, "opp_motion": -0.15, "ball_speed": 0.03,
@@ -28,9 +29,9 @@ def scenario():
 
 
 @pytest.fixture(autouse=True)
-def _quiet():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FitWarning)
+def _small_fits_may_warn():
+    """Small fits may say they are unreliable; a fit that did not converge fails the test."""
+    with tolerated_fit_warnings():
         yield
 
 
@@ -145,3 +146,57 @@ def test_re_sampled_recovers_a_simulated_players_reward(simulated):
     players = RelativeEntropyIRL(horizon=1, alternatives="players").fit(strokes, "attacker")
     assert reward_cosine(truth, players.raw_weights_, players.feature_scale_["std"]) < reward_cosine(
         truth, est.raw_weights_, est.feature_scale_["std"])
+
+
+# --- against a skilled opponent ----------------------------------------------------------
+
+SKILLED = """
+[simulation]
+seed = 7
+
+[[players]]
+id = "opponent"
+horizon = 1
+rationality = 5.0
+execution_noise = 0.05
+weights = { cell_long_mid = 0.3, opp_distance = 0.5, won = 3.0, lost = -3.0 }
+
+[[players]]
+id = "subject"
+horizon = 1
+rationality = 8.0
+execution_noise = 0.045
+max_speed = 26.0
+weights = { cell_long_bh = 0.6, cell_short_fh = -0.5, opp_distance = 1.2, elbow_distance = -0.6, ball_speed = 0.08, \
+angle_elevation = -1.0, won = 3.0, lost = -3.0 }
+
+[[matches]]
+players = ["subject", "opponent"]
+rallies = 250
+"""
+
+
+@pytest.fixture(scope="module")
+def skilled():
+    import tomllib
+
+    from pingpong_irl.sim import parse_scenario, simulate
+
+    return simulate(parse_scenario(tomllib.loads(SKILLED)), n_jobs=2)
+
+
+@pytest.mark.slow
+def test_every_method_recovers_a_player_against_a_skilled_opponent(skilled):
+    # The opponent plans too (rationality 5), so the subject's states and outcomes are not a feeder's.
+    # Measured (seed 7, 536 subject strokes): see the figures in the assertion message when it fails;
+    # the recovery grid and its medians are in docs/rewards.md.
+    truth = skilled.truth["players"]["subject"]["weights"]
+    cosines, signs = {}, {}
+    for name, est in {"re": RelativeEntropyIRL(horizon=1, random_state=0),
+                      "mms": MaxMarginStateIRL(horizon=1, random_state=0),
+                      "mmg": MaxMarginGameIRL(horizon=1, random_state=0)}.items():
+        est.fit(skilled.strokes, "subject")
+        cosines[name] = round(reward_cosine(truth, est.raw_weights_, est.feature_scale_["std"]), 3)
+        signs[name] = (est.raw_weights_["won"] > 0 > est.raw_weights_["lost"])
+    assert cosines["re"] >= 0.9 and min(cosines["mms"], cosines["mmg"]) >= 0.7, cosines
+    assert all(signs.values()), signs

@@ -22,11 +22,12 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
+from joblib import delayed
 
 from ..errors import FitError
 from ..irl import make_estimator
 from ..irl.data import player_list
+from ..parallel import runner
 from ..strokes import validate_strokes
 from .skill_folds import FoldScore, IRLFolds, RewardDifferenceFolds, StatisticsFolds, without_players
 from .skill_scores import SCORES, RewardScorer
@@ -119,18 +120,22 @@ class SkillStudy:
 
 
 def classify_skill(strokes: pd.DataFrame, experts, novices, unknown=None, *, method: str = "re", horizon: int = 1,
-                   score: str = "value", alternatives: str = "sampled", features=None, random_state: int = 0,
+                   score: str = "value", alternatives: str = "players", features=None, random_state: int = 0,
                    resamples: int = RESAMPLES, reason_bootstrap: int = REASON_BOOTSTRAP, baselines: bool = True,
                    n_jobs=None, fit=None, progress=None) -> SkillStudy:
     """Run the skill study (see the module docstring); give the :class:`SkillStudy`.
 
+    ``alternatives`` defaults to 'players', the source study's setting (the experts' windows
+    against the novices'): on the simulated populations it reaches the accuracy target at a
+    twentieth of the cost of sampled alternatives (docs/skill.md).
     ``fit`` (a callable ``(table, experts, novices)`` giving a fitted scorer) replaces the
     IRL fits, for instrumenting them in tests; ``progress`` wraps the list of held-out players.
     """
     table = validate_strokes(strokes)
     experts, novices, unknown = _players(table, experts, novices, unknown)
     if score not in SCORES:
-        raise FitError(f"score: expected one of {', '.join(SCORES)}, got {score!r}.")
+        raise FitError(f"score: expected one of {', '.join(SCORES)}, got {score!r}.",
+                       cli=f"--score: expected one of {', '.join(SCORES)}, got {score!r}.")
     scorer = RewardScorer(method, int(horizon), score, alternatives, None if features is None else tuple(features),
                           int(random_state))
     source = RewardScorer(method, int(horizon), "value", "players", scorer.features, int(random_state))
@@ -141,13 +146,14 @@ def classify_skill(strokes: pd.DataFrame, experts, novices, unknown=None, *, met
     labelled = [*experts, *novices]
     pool = without_players(table, unknown)
     held = progress(labelled) if progress else labelled
-    folds = Parallel(n_jobs=n_jobs)(delayed(_one_fold)(classifiers, table, pool, experts, novices, p, random_state)
+    folds = runner(n_jobs)(delayed(_one_fold)(classifiers, table, pool, experts, novices, p, random_state)
                                     for p in held)
     lopo = {c.name: {p: f[c.name] for p, f in zip(labelled, folds, strict=True)} for c in classifiers}
     results = {c.name: _classification(c, table, pool, experts, novices, unknown, lopo[c.name], random_state)
                for c in classifiers}
     reason = make_estimator(method, horizon=int(horizon), alternatives=alternatives, bootstrap=int(reason_bootstrap),
-                            features=None if features is None else list(features), random_state=random_state)
+                            features=None if features is None else list(features), random_state=random_state,
+                            n_jobs=n_jobs)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         weights = reason.fit(pool, list(experts), list(novices)).result_.to_dict()["weights"]
@@ -212,26 +218,32 @@ def _accuracy_auc(labels: np.ndarray, margins: np.ndarray, rng) -> tuple:
 
 
 def _players(table, experts, novices, unknown):
-    """Give the three player lists, checked: disjoint, each hitting in the table, both groups non-empty."""
+    """Give the three player lists, checked: disjoint, each hitting in the table, at least two in each group."""
     hitters = set(table["hitter"].astype(str))
     lists = {"experts": player_list(experts, "experts"), "novices": player_list(novices, "novices"),
              "unknown": player_list(unknown or (), "unknown")}
     seen: dict[str, str] = {}
     for where, ids in lists.items():
-        if where != "unknown" and not ids:
-            raise FitError(f"{where}: no player id given; expected one or more ids of players who hit in the table.")
         for p in ids:
             if p not in hitters:
-                raise FitError(f"{where}: player '{p}' hits no stroke in the stroke table; expected one of "
-                               f"{', '.join(sorted(hitters))}.")
+                raise _about(where, f"player '{p}' hits no stroke in the stroke table; expected one of "
+                                    f"{', '.join(sorted(hitters))}.")
             if p in seen:
-                raise FitError(f"{where}: player '{p}' is also in {seen[p]}; expected each player in one group.")
+                raise _about(where, f"player '{p}' is also in {{{seen[p]}}}; expected each player in one group.",
+                             seen[p])
             seen[p] = where
     for where in ("experts", "novices"):
         if len(lists[where]) < 2:
-            raise FitError(f"{where}: {len(lists[where])} player given; expected at least two (one is held out and "
-                           f"the group must stay in its fit).")
+            raise _about(where, f"{len(lists[where])} player{'' if len(lists[where]) == 1 else 's'} given; "
+                                f"expected at least two (one is held out and the group must stay in its fit).")
     return lists["experts"], lists["novices"], lists["unknown"]
+
+
+def _about(argument: str, text: str, other: str | None = None) -> FitError:
+    """Give the error about a player list, named as the API has it and as the command line's flag."""
+    plain = text.replace("{" + other + "}", other) if other else text
+    flagged = text.replace("{" + other + "}", f"--{other}") if other else text
+    return FitError(f"{argument}: {plain}", cli=f"--{argument}: {flagged}")
 
 
 def _rng(seed: int, *keys: str) -> np.random.Generator:
