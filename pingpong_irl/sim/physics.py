@@ -45,6 +45,11 @@ After the contact the ball is placed where a bounce at the touch would have put 
 (pymunk's own push-out of overlaps is off, as it would move the ball again over the next
 step).
 
+The step loop calls chipmunk's ``cpSpaceStep``, ``cpBodyGetPosition`` and ``cpBodySetVelocity``
+through pymunk's own cffi library instead of ``Space.step`` and the body's properties: the
+same C calls on the same values, without pymunk's per-step Python bookkeeping (locking for
+callbacks that add or remove objects, which these never do), which cost a quarter of a step.
+
 Each thread keeps an idle space per settings and resets it after every flight (the ball's
 shape is taken out and put back, which drops every arbiter and cached impulse): about 5 µs
 instead of 60–100 µs for a fresh space with its callbacks. A flight depends only on its
@@ -62,6 +67,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk import lib as _cp  # the C engine pymunk wraps (see "Stepping" above)
 
 from ..errors import ScenarioError
 from .air import acceleration_bound, advance
@@ -144,10 +150,11 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
     if s.track is not None:
         s.track.append((start.t, start.x, start.y, start.z))
     _launch(s, body, start.x, start.y, start.z, start.vx, start.vy, start.vz)
-    step = space.step
+    step, handle = _cp.cpSpaceStep, space._space
     try:
+        space._locked = True  # as pymunk's Space.step does around each engine step
         while s.reason is None:
-            step(s.dt)
+            step(handle, s.dt)
             if s.pending:
                 x, y, z, vx, vy, vz = settle(s, body)
                 if s.t >= s.t_max:
@@ -157,6 +164,7 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
                 else:
                     _launch(s, body, x, y, z, vx, vy, vz)
     finally:
+        space._locked = False
         _release(settings, space, body)
     return Flight(contacts=tuple(Contact(kind, t, x, y, z, BallState(t, x, y, z, *after))
                                  for kind, t, x, y, z, after in s.contacts),
@@ -205,7 +213,8 @@ def _air_step(body: pymunk.Body, gravity: pymunk.Vec2d, damping: float, dt: floa
     s.steps += 1
     if s.pending:  # a contact began in this step; fly() settles it after the step
         return
-    x, z = body.position
+    position = _cp.cpBodyGetPosition(body._body)
+    x, z = position.x, position.y
     y = s.y + s.cy * dt
     s.y = y
     cx, cz = s.cx, s.cz
@@ -229,7 +238,7 @@ def _launch(s: FlightState, body: pymunk.Body, x: float, y: float, z: float, vx:
     """Set up the next step from the ball's position and true velocity now."""
     h = _step_size(s, x, y, z, vx, vy, vz)
     s.ux, s.uy, s.uz, cx, s.cy, cz = advance(vx, vy, vz, s.wx, s.wy, s.wz, h)
-    body.velocity = (cx, cz)
+    _cp.cpBodySetVelocity(body._body, (cx, cz))
     s.cx, s.cz = cx, cz
     s.dt = h
 
