@@ -17,12 +17,13 @@ import numpy as np
 from ..ballistics import launch
 from ..features import DEFAULT_ELBOW_OFFSET
 from ..table import HALF_LENGTH
+from .deciding import Decision, decide
 from .footwork import OFF_BALANCE, receive, recover
 from .meeting import hitting_point, meeting_after_bounce
 from .physics import BallState, Flight, PhysicsSettings, fly
-from .planning import Choice, Situation, choose_shot, error_std, stroke_topspin
+from .planning import Choice, Situation, error_std, sample_targets, stroke_topspin
 from .profiles import PlayerProfile
-from .serves import choose_serve
+from .serves import serve_candidates, serve_first_bounce
 
 
 @dataclass
@@ -72,7 +73,22 @@ class RallyResult:
 def play_rally(server: PlayerProfile, receiver: PlayerProfile, server_end: float, rng: np.random.Generator,
                *, start_time: float, n_candidates: int, n_lookahead: tuple[int, ...], max_strokes: int,
                physics: PhysicsSettings, record: bool = False) -> RallyResult:
-    """Play one rally from the serve to its end and give its strokes."""
+    """Play one rally from the serve to its end and give its strokes (its decisions taken one by one)."""
+    game = rally_game(server, receiver, server_end, rng, start_time=start_time, n_candidates=n_candidates,
+                      max_strokes=max_strokes, physics=physics, record=record)
+    try:
+        decision = next(game)
+        while True:
+            decision = game.send(decide([decision], n_lookahead)[0])
+    except StopIteration as stop:
+        return stop.value
+
+
+def rally_game(server: PlayerProfile, receiver: PlayerProfile, server_end: float, rng: np.random.Generator,
+               *, start_time: float, n_candidates: int, max_strokes: int, physics: PhysicsSettings,
+               record: bool = False):
+    """Play one rally as a generator: it yields a :class:`Decision` per shot, is sent the chosen
+    :class:`Choice`, and returns the :class:`RallyResult`; many rallies can so be decided together."""
     hitter = Player(server, server_end, 0.0, 0.0, start_time)
     other = Player(receiver, -server_end, -server_end * receiver.home_y, 0.0, start_time)
     rows: list[dict] = []
@@ -84,15 +100,19 @@ def play_rally(server: PlayerProfile, receiver: PlayerProfile, server_end: float
         other.advance(t)
         side = hitter.side
         if index == 0:
-            choice, first = choose_serve(hitter.profile, other.profile, side * other.y, rng, n_candidates,
-                                         n_lookahead)
+            situation, shots, firsts = serve_candidates(hitter.profile, side * other.y, rng, n_candidates)
+            choice = yield Decision(situation, hitter.profile, other.profile, rng, shots=shots)
+            first = serve_first_bounce(firsts, choice.index)
             hit = choice.situation
             hitter.y = side * float(hit.hit_y)
         else:
             hit = Situation(*(np.asarray(v, dtype=float) for v in (
                 side * ball.x, side * ball.y, ball.z, comfort, side * other.y, side * other.vy,
                 max(other.steady - t, 0.0))))
-            choice = choose_shot(hit, hitter.profile, other.profile, rng, n_candidates, n_lookahead)
+            scalar = Situation(*(np.asarray(getattr(hit, f), dtype=float).reshape(()) for f in
+                                 Situation.__dataclass_fields__))
+            targets = sample_targets(rng, hitter.profile, (n_candidates,), scalar.comfort)
+            choice = yield Decision(scalar, hitter.profile, other.profile, rng, targets=targets)
             first = None
         start = _execute(choice, first, hitter.profile, t, side, rng)
         line_x = _meeting_line(choice, other.profile)

@@ -19,8 +19,9 @@ from .._version import __version__
 from ..features import FEATURE_NAMES
 from ..parallel import runner
 from ..strokes import validate_strokes
+from .deciding import play_together
 from .physics import PhysicsSettings
-from .rally import play_rally
+from .rally import rally_game
 from .scenario import Scenario
 
 RALLY_GAP = 30.0
@@ -121,23 +122,25 @@ def ground_truth(scenario: Scenario) -> dict[str, Any]:
 
 def _play_chunk(scenario: Scenario, match_index: int, first: int, last: int, record: bool
                 ) -> tuple[list[dict], list[pd.DataFrame]]:
-    """Play rallies first … last−1 of one match (a parallel task)."""
+    """Play rallies first … last−1 of one match (a parallel task), side by side, their shots decided together."""
     match = scenario.matches[match_index]
     settings = scenario.settings
     physics = PhysicsSettings(dt=settings.dt)
     a, b = (scenario.players[pid] for pid in match.players)
     match_id = f"m{match_index:02d}_{a.id}_vs_{b.id}"
-    rows: list[dict] = []
-    tracks: list[pd.DataFrame] = []
+    games = []
     for rally in range(first, last):
         rng = np.random.default_rng(np.random.SeedSequence([settings.seed, match_index, rally]))
         a_end = -1.0 if (rally // 10) % 2 == 0 else 1.0
         a_serves = (rally // 2) % 2 == 0
         server, receiver = (a, b) if a_serves else (b, a)
         server_end = a_end if a_serves else -a_end
-        result = play_rally(server, receiver, server_end, rng, start_time=rally * RALLY_GAP,
-                            n_candidates=settings.n_candidates, n_lookahead=settings.n_lookahead,
-                            max_strokes=settings.max_strokes, physics=physics, record=record)
+        games.append(rally_game(server, receiver, server_end, rng, start_time=rally * RALLY_GAP,
+                                n_candidates=settings.n_candidates, max_strokes=settings.max_strokes,
+                                physics=physics, record=record))
+    rows: list[dict] = []
+    tracks: list[pd.DataFrame] = []
+    for rally, result in zip(range(first, last), play_together(games, settings.n_lookahead), strict=True):
         rally_id = f"r{rally:05d}"
         for row in result.rows:
             rows.append({"match_id": match_id, "rally_id": rally_id, **row})

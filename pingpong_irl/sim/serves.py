@@ -92,14 +92,25 @@ def choose_serve(server: PlayerProfile, receiver: PlayerProfile, receiver_y: flo
     """
     from .planning import _draw, window_values
 
+    situation, shots, firsts = serve_candidates(server, receiver_y, rng, n_candidates)
+    values, outlook = window_values(situation, shots, server, receiver, rng, n_lookahead)
+    choice = _draw(situation, shots, values, outlook, server.rationality, rng)
+    return choice, serve_first_bounce(firsts, choice.index)
+
+
+def serve_candidates(server: PlayerProfile, receiver_y: float, rng: np.random.Generator, n_candidates: int
+                     ) -> tuple[Situation, Shots, np.ndarray]:
+    """Give a serve's situation, its candidates drawn from the server's pool and their first bounces (K, 2)."""
     situation = serve_situation(server, receiver_y)
     pool_first, pool = serve_pool(server.forehand, server.min_speed, server.max_speed)
     keep = rng.choice(len(pool.speed), size=min(n_candidates, len(pool.speed)), replace=False)
-    shots = Shots(*(getattr(pool, f)[keep] for f in Shots.__dataclass_fields__))
-    values, outlook = window_values(situation, shots, server, receiver, rng, n_lookahead)
-    choice = _draw(situation, shots, values, outlook, server.rationality, rng)
-    first = pool_first[keep[choice.index]]
-    return choice, (first[0], first[1])
+    return situation, Shots(*(getattr(pool, f)[keep] for f in Shots.__dataclass_fields__)), pool_first[keep]
+
+
+def serve_first_bounce(firsts: np.ndarray, index: int) -> tuple[float, float]:
+    """Give the first bounce (x, y) of candidate ``index`` of :func:`serve_candidates`."""
+    first = firsts[index]
+    return first[0], first[1]
 
 
 @lru_cache(maxsize=32)

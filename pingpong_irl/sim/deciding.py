@@ -1,0 +1,92 @@
+"""Deciding the shots of many rallies together: one vectorised planner call per kind of decision.
+
+A rally (:func:`pingpong_irl.sim.rally.rally_game`) stops at each shot with a
+:class:`Decision` whose random draws are already made from the rally's own stream. The
+planner values the candidates of every waiting rally with the same hitter, receiver and
+candidate count in one call on (rallies, candidates) arrays, then draws each rally's shot
+from that rally's stream. Every planner operation is elementwise along the rallies or a
+reduction along the candidates, so each rally's values are the same as when it is decided
+alone, bit for bit, and the strokes do not depend on which rallies are decided together;
+numpy's per-call cost, which dominates on a few dozen candidates, is paid once per group.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Generator
+from dataclasses import dataclass
+
+import numpy as np
+
+from .planning import Choice, Outlook, Shots, Situation, _draw, shots_to, window_values
+from .profiles import PlayerProfile
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A shot a rally waits for: the hitter's situation (scalar fields), its candidates and its stream.
+
+    A serve comes with its candidate ``shots``; any other shot with its candidate
+    ``targets`` (target_x, target_y, speed), whose launches the planner computes.
+    """
+
+    situation: Situation
+    hitter: PlayerProfile
+    receiver: PlayerProfile
+    rng: np.random.Generator
+    shots: Shots | None = None
+    targets: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+
+def decide(decisions: list[Decision], n_lookahead: tuple[int, ...]) -> list[Choice]:
+    """Give the chosen shot of every decision, in order, valuing alike decisions in one call each."""
+    groups: dict[tuple, list[int]] = {}
+    for i, d in enumerate(decisions):
+        count = len(d.shots.speed) if d.shots is not None else len(d.targets[0])
+        groups.setdefault((id(d.hitter), id(d.receiver), d.shots is None, count), []).append(i)
+    choices: list[Choice | None] = [None] * len(decisions)
+    for members in groups.values():
+        group = [decisions[i] for i in members]
+        for i, choice in zip(members, _decide_group(group, n_lookahead), strict=True):
+            choices[i] = choice
+    return choices
+
+
+def _decide_group(group: list[Decision], n_lookahead: tuple[int, ...]) -> list[Choice]:
+    """Value the candidates of decisions with one hitter, receiver and candidate count together; draw each."""
+    hitter, receiver = group[0].hitter, group[0].receiver
+    fields = Situation.__dataclass_fields__
+    situation = Situation(*(np.array([float(getattr(d.situation, f)) for d in group]) for f in fields))
+    if group[0].shots is None:
+        tx, ty, speed = (np.stack([d.targets[k] for d in group]) for k in range(3))
+        shots = shots_to(situation, tx, ty, speed, hitter)
+    else:
+        shots = Shots(*(np.stack([getattr(d.shots, f) for d in group]) for f in Shots.__dataclass_fields__))
+    values, outlook = window_values(situation, shots, hitter, receiver, None, n_lookahead)
+    out = []
+    for r, d in enumerate(group):
+        own_shots = Shots(*(getattr(shots, f)[r] for f in Shots.__dataclass_fields__))
+        own = Outlook({name: v[r] for name, v in outlook.features.items()}, outlook.gain[r], outlook.kept[r],
+                      outlook.ending[r], outlook.p_continue[r], None)
+        out.append(_draw(d.situation, own_shots, values[r], own, hitter.rationality, d.rng))
+    return out
+
+
+def play_together(games: list[Generator], n_lookahead: tuple[int, ...]) -> list:
+    """Run rally generators side by side, deciding their waiting shots together; give their results in order."""
+    results: list = [None] * len(games)
+    waiting: dict[int, Decision] = {}
+    for i in range(len(games)):
+        _advance(games, i, None, waiting, results)
+    while waiting:
+        order = list(waiting)
+        for i, choice in zip(order, decide([waiting.pop(i) for i in order], n_lookahead), strict=True):
+            _advance(games, i, choice, waiting, results)
+    return results
+
+
+def _advance(games: list[Generator], i: int, choice: Choice | None, waiting: dict, results: list) -> None:
+    """Send game ``i`` its choice (None to start it) and file its next decision or its result."""
+    try:
+        waiting[i] = games[i].send(choice)
+    except StopIteration as stop:
+        results[i] = stop.value
