@@ -35,7 +35,7 @@ import pandas as pd
 
 from pingpong_irl.ballistics import launch_table
 from pingpong_irl.features import CELL_FEATURES, compute_features
-from pingpong_irl.sim import Match, builtin_scenario, planning, rally, simulate
+from pingpong_irl.sim import Match, builtin_scenario, deciding, planning, simulate
 
 SUBJECTS = {"twins": ("twin_h1", "opponent"), "paper": ("expert_1", "opponent")}
 """Subject and opponent of each scenario; the subject's own horizon is replaced by 1, 2 and 3."""
@@ -65,34 +65,39 @@ def twin_run(name: str, horizon: int, rallies: int, seed: int) -> tuple[pd.DataF
 class OracleLog:
     """Record, for the subject's shots, the log-probability of the chosen candidate under every horizon's planner.
 
-    Wraps the rally's shot choice; the wrapped choice is the original one (same draws),
-    the other horizons value the same candidates (their look-ahead draws nothing).
+    Wraps the planner's decisions (many rallies' shots at a time, serves left out); the wrapped
+    choices are the original ones (same draws), the other horizons value the same candidates
+    (their look-ahead draws nothing).
     """
 
     def __init__(self, subject: str):
-        self.subject, self.rows, self.original = subject, [], rally.choose_shot
+        self.subject, self.rows, self.original = subject, [], deciding.decide
 
     def __enter__(self) -> OracleLog:
-        def choose(situation, hitter, receiver, rng, n_candidates, n_lookahead):
-            choice = self.original(situation, hitter, receiver, rng, n_candidates, n_lookahead)
-            if hitter.id == self.subject and np.isfinite(choice.values[choice.index]):
+        def decide(decisions, n_lookahead):
+            choices = self.original(decisions, n_lookahead)
+            for decision, choice in zip(decisions, choices, strict=True):
+                hitter, receiver = decision.hitter, decision.receiver
+                if decision.shots is not None or hitter.id != self.subject or not np.isfinite(
+                        choice.values[choice.index]):
+                    continue
                 usable = choice.shots.feasible & np.isfinite(choice.values)
                 row = {}
                 for h in (1, 2, 3):
                     values, _ = planning.window_values(choice.situation, choice.shots, replace(hitter, horizon=h),
-                                                       receiver, rng, n_lookahead)
+                                                       receiver, decision.rng, n_lookahead)
                     logits = np.where(usable & np.isfinite(values), hitter.rationality * values, -np.inf)
                     top = logits.max()
                     row[h] = (float(logits[choice.index] - top - np.log(np.exp(logits - top).sum()))
                               if np.isfinite(top) else -np.inf)  # no candidate this horizon can value: dropped
                 self.rows.append(row)
-            return choice
+            return choices
 
-        rally.choose_shot = choose
+        deciding.decide = decide
         return self
 
     def __exit__(self, *exc) -> None:
-        rally.choose_shot = self.original
+        deciding.decide = self.original
 
 
 def oracle_separation(name: str, rallies: int, seed: int) -> dict:

@@ -1,0 +1,60 @@
+"""Rallies decided together play exactly as rallies decided one by one."""
+
+import numpy as np
+import pandas as pd
+
+from pingpong_irl.sim import PhysicsSettings, parse_scenario
+from pingpong_irl.sim.deciding import decide, play_together
+from pingpong_irl.sim.rally import play_rally, rally_game
+
+
+def _players():
+    scenario = parse_scenario({
+        "simulation": {"seed": 4},
+        "players": [{"id": "a", "horizon": 3, "weights": {"won": 3.0, "lost": -3.0, "opp_distance": 0.5}},
+                    {"id": "b", "horizon": 2, "weights": {"won": 3.0, "lost": -3.0, "cell_long_bh": 0.5},
+                     "handedness": "left"}],
+        "matches": [{"players": ["a", "b"], "rallies": 1}]})
+    return scenario.players["a"], scenario.players["b"]
+
+
+def _rally_args(rally):
+    a, b = _players()
+    server, receiver = (a, b) if rally % 2 == 0 else (b, a)
+    return (server, receiver, -1.0 if rally % 3 else 1.0, np.random.default_rng([9, rally]))
+
+
+OPTIONS = {"start_time": 0.0, "n_candidates": 24, "max_strokes": 12, "physics": PhysicsSettings()}
+
+
+def test_rallies_played_side_by_side_give_the_strokes_of_rallies_played_alone():
+    alone = [play_rally(*_rally_args(r), n_lookahead=(5, 3), **OPTIONS) for r in range(8)]
+    together = play_together([rally_game(*_rally_args(r), **OPTIONS) for r in range(8)], (5, 3))
+    for one, other in zip(alone, together, strict=True):
+        left, right = pd.DataFrame(one.rows), pd.DataFrame(other.rows)
+        assert len(left) > 0
+        pd.testing.assert_frame_equal(left, right, check_exact=True)
+    assert sum(len(r.rows) for r in alone) > 16  # the rallies go on for several shots
+
+
+def _waiting_decisions():
+    """Give the serves of ten rallies and the first shot after each serve that goes on."""
+    games = [rally_game(*_rally_args(r), **OPTIONS) for r in range(10)]
+    decisions = [next(g) for g in games]
+    for g, serve in zip(games, list(decisions), strict=True):
+        try:
+            decisions.append(g.send(decide([serve], (4,))[0]))
+        except StopIteration:
+            pass
+    return decisions
+
+
+def test_each_decision_of_a_mixed_batch_is_the_one_it_gets_alone():
+    decisions, twins = _waiting_decisions(), _waiting_decisions()  # twins: the same draws still to come
+    assert {d.hitter.id for d in decisions} == {"a", "b"} and {d.shots is None for d in decisions} == {True, False}
+    together = decide(decisions, (4,))
+    for decision, choice in zip(twins, together, strict=True):
+        alone = decide([decision], (4,))[0]
+        assert choice.index == alone.index
+        np.testing.assert_array_equal(choice.values, alone.values)
+        np.testing.assert_array_equal(choice.probabilities, alone.probabilities)
