@@ -69,10 +69,15 @@ import numpy as np
 import pymunk
 from pymunk._chipmunk import lib as _cp  # the C engine pymunk wraps (see "Stepping" above)
 
+from ..ballistics import DRAG_FACTOR, MAGNUS_FACTOR
 from ..errors import ScenarioError
-from .air import acceleration_bound, advance
+from ..table import GRAVITY
+from .air import advance
 from .contacts import FlightState, build_space, overlaps, settle, time_to_contact
 from .state import BallState, PhysicsSettings
+
+_sqrt = math.sqrt
+_cp_set_velocity = _cp.cpBodySetVelocity
 
 __all__ = ["BallState", "Contact", "Flight", "PhysicsSettings", "fly", "build_space"]
 
@@ -235,27 +240,27 @@ def _air_step(body: pymunk.Body, gravity: pymunk.Vec2d, damping: float, dt: floa
 
 def _launch(s: FlightState, body: pymunk.Body, x: float, y: float, z: float, vx: float, vy: float,
             vz: float) -> None:
-    """Set up the next step from the ball's position and true velocity now."""
-    h = _step_size(s, x, y, z, vx, vy, vz)
-    s.ux, s.uy, s.uz, cx, s.cy, cz = advance(vx, vy, vz, s.wx, s.wy, s.wz, h)
-    _cp.cpBodySetVelocity(body._body, (cx, cz))
-    s.cx, s.cz = cx, cz
-    s.dt = h
+    """Set up the next step from the ball's position and true velocity now: its size and its chord.
 
-
-def _step_size(s: FlightState, x: float, y: float, z: float, vx: float, vy: float, vz: float) -> float:
-    """Give the next step [s]: coarse in open air, the time to a possible touch near it, fine within reach."""
-    plane = math.sqrt(vx * vx + vz * vz)
-    speed = math.sqrt(plane * plane + vy * vy)
+    The step is coarse in open air, the time to a possible touch near it, and fine within
+    reach; the bound on the air acceleration is :func:`.air.acceleration_bound`'s, written
+    out here (with the step size) because this runs at every step.
+    """
+    plane = _sqrt(vx * vx + vz * vz)
+    speed = _sqrt(plane * plane + vy * vy)
     wx, wy, wz = s.wx, s.wy, s.wz
-    slack = acceleration_bound(speed, math.sqrt(wx * wx + wy * wy + wz * wz)) * s.coarse
+    spin = _sqrt(wx * wx + wy * wy + wz * wz)
+    coarse = s.coarse
+    slack = 1.1 * (GRAVITY + DRAG_FACTOR * speed * speed + MAGNUS_FACTOR * spin * speed) * coarse
     fine = s.fine
     if (plane + slack) * fine > s.max_travel:
         fine = s.max_travel / (plane + slack)
     reach = time_to_contact(s, x, y, z, vx, vy, vz, slack)
-    if reach <= fine:
-        return fine
-    return reach if reach < s.coarse else s.coarse
+    h = fine if reach <= fine else reach if reach < coarse else coarse
+    s.ux, s.uy, s.uz, cx, s.cy, cz = advance(vx, vy, vz, wx, wy, wz, h)
+    _cp_set_velocity(body._body, (cx, cz))
+    s.cx, s.cz = cx, cz
+    s.dt = h
 
 
 def _finish(s: FlightState, reason: str, back: float, t: float, x: float, y: float, z: float,

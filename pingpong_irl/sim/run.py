@@ -26,8 +26,8 @@ from .scenario import Scenario
 
 RALLY_GAP = 30.0
 """Seconds between the starts of consecutive rallies on a match clock."""
-CHUNK = 20
-"""Rallies per parallel task."""
+CHUNK = 50
+"""Rallies per parallel task, played side by side (their shots are decided together)."""
 
 
 @dataclass(frozen=True)
