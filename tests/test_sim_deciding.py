@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 
 from pingpong_irl.sim import PhysicsSettings, parse_scenario
-from pingpong_irl.sim.deciding import decide, play_together
+from pingpong_irl.sim.deciding import Aim, Decision, answer, decide, launch_aims, play_together
 from pingpong_irl.sim.rally import play_rally, rally_game
 
 
@@ -42,8 +42,12 @@ def _waiting_decisions():
     games = [rally_game(*_rally_args(r), **OPTIONS) for r in range(10)]
     decisions = [next(g) for g in games]
     for g, serve in zip(games, list(decisions), strict=True):
+        request = serve
         try:
-            decisions.append(g.send(decide([serve], (4,))[0]))
+            request = g.send(answer([request], (4,))[0])
+            while not isinstance(request, Decision):
+                request = g.send(answer([request], (4,))[0])
+            decisions.append(request)
         except StopIteration:
             pass
     return decisions
@@ -58,3 +62,17 @@ def test_each_decision_of_a_mixed_batch_is_the_one_it_gets_alone():
         assert choice.index == alone.index
         np.testing.assert_array_equal(choice.values, alone.values)
         np.testing.assert_array_equal(choice.probabilities, alone.probabilities)
+
+
+def test_launches_of_many_aims_at_once_equal_one_by_one():
+    rng = np.random.default_rng(3)
+    aims = [Aim(np.array([-1.5 - 0.3 * rng.random(), rng.uniform(-0.5, 0.5), 0.1 + 0.3 * rng.random()]),
+                np.array([rng.uniform(0.2, 1.3), rng.uniform(-0.7, 0.7)]), float(rng.uniform(4, 25)),
+                float(rng.uniform(0, 200))) for _ in range(12)]
+    together = launch_aims(aims)
+    assert any(bool(s.feasible) for s in together)
+    for aim, shot in zip(aims, together, strict=True):
+        alone = launch_aims([aim])[0]
+        np.testing.assert_array_equal(shot.velocity, alone.velocity)
+        np.testing.assert_array_equal(shot.spin, alone.spin)
+        assert shot.feasible == alone.feasible

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..ballistics import launch
 from .planning import Choice, Outlook, Shots, Situation, _draw, shots_to, window_values
 from .profiles import PlayerProfile
 
@@ -35,6 +36,43 @@ class Decision:
     rng: np.random.Generator
     shots: Shots | None = None
     targets: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+
+@dataclass(frozen=True)
+class Aim:
+    """A shot a rally executes: hit point (3,), aim (2,), speed and topspin, whose launch it waits for."""
+
+    position: np.ndarray
+    aim: np.ndarray
+    speed: float
+    topspin: float
+
+
+@dataclass(frozen=True)
+class ShotLaunch:
+    """The launch of one :class:`Aim` (a row of :class:`pingpong_irl.ballistics.Launch`)."""
+
+    velocity: np.ndarray
+    spin: np.ndarray
+    feasible: np.bool_
+
+
+def answer(requests: list, n_lookahead: tuple[int, ...]) -> list:
+    """Give the answer to every request of waiting rallies, in order: a choice per decision, a launch per aim."""
+    out: list = [None] * len(requests)
+    for kind, solve in ((Decision, lambda rs: decide(rs, n_lookahead)), (Aim, launch_aims)):
+        members = [i for i, r in enumerate(requests) if isinstance(r, kind)]
+        if members:
+            for i, result in zip(members, solve([requests[i] for i in members]), strict=True):
+                out[i] = result
+    return out
+
+
+def launch_aims(aims: list[Aim]) -> list[ShotLaunch]:
+    """Give the launches of many aims in one call (the same values as one call each)."""
+    shot = launch(np.stack([a.position for a in aims]), np.stack([a.aim for a in aims]),
+                  np.array([a.speed for a in aims]), np.array([a.topspin for a in aims]))
+    return [ShotLaunch(shot.velocity[r], shot.spin[r], shot.feasible[r]) for r in range(len(aims))]
 
 
 def decide(decisions: list[Decision], n_lookahead: tuple[int, ...]) -> list[Choice]:
@@ -74,19 +112,19 @@ def _decide_group(group: list[Decision], n_lookahead: tuple[int, ...]) -> list[C
 def play_together(games: list[Generator], n_lookahead: tuple[int, ...]) -> list:
     """Run rally generators side by side, deciding their waiting shots together; give their results in order."""
     results: list = [None] * len(games)
-    waiting: dict[int, Decision] = {}
+    waiting: dict[int, Decision | Aim] = {}
     for i in range(len(games)):
         _advance(games, i, None, waiting, results)
     while waiting:
         order = list(waiting)
-        for i, choice in zip(order, decide([waiting.pop(i) for i in order], n_lookahead), strict=True):
-            _advance(games, i, choice, waiting, results)
+        for i, reply in zip(order, answer([waiting.pop(i) for i in order], n_lookahead), strict=True):
+            _advance(games, i, reply, waiting, results)
     return results
 
 
-def _advance(games: list[Generator], i: int, choice: Choice | None, waiting: dict, results: list) -> None:
-    """Send game ``i`` its choice (None to start it) and file its next decision or its result."""
+def _advance(games: list[Generator], i: int, reply, waiting: dict, results: list) -> None:
+    """Send game ``i`` its answer (None to start it) and file its next request or its result."""
     try:
-        waiting[i] = games[i].send(choice)
+        waiting[i] = games[i].send(reply)
     except StopIteration as stop:
         results[i] = stop.value

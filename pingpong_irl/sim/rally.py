@@ -14,10 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..ballistics import launch
 from ..features import DEFAULT_ELBOW_OFFSET
 from ..table import HALF_LENGTH
-from .deciding import Decision, decide
+from .deciding import Aim, Decision, answer
 from .footwork import OFF_BALANCE, receive, recover
 from .meeting import hitting_point, meeting_after_bounce
 from .physics import BallState, Flight, PhysicsSettings, fly
@@ -79,7 +78,7 @@ def play_rally(server: PlayerProfile, receiver: PlayerProfile, server_end: float
     try:
         decision = next(game)
         while True:
-            decision = game.send(decide([decision], n_lookahead)[0])
+            decision = game.send(answer([decision], n_lookahead)[0])
     except StopIteration as stop:
         return stop.value
 
@@ -87,8 +86,9 @@ def play_rally(server: PlayerProfile, receiver: PlayerProfile, server_end: float
 def rally_game(server: PlayerProfile, receiver: PlayerProfile, server_end: float, rng: np.random.Generator,
                *, start_time: float, n_candidates: int, max_strokes: int, physics: PhysicsSettings,
                record: bool = False):
-    """Play one rally as a generator: it yields a :class:`Decision` per shot, is sent the chosen
-    :class:`Choice`, and returns the :class:`RallyResult`; many rallies can so be decided together."""
+    """Play one rally as a generator: it yields a :class:`Decision` per shot and is sent the chosen
+    :class:`Choice`, yields the :class:`Aim` of the executed shot and is sent its launch, and returns
+    the :class:`RallyResult`; many rallies can so be decided together (:mod:`.deciding`)."""
     hitter = Player(server, server_end, 0.0, 0.0, start_time)
     other = Player(receiver, -server_end, -server_end * receiver.home_y, 0.0, start_time)
     rows: list[dict] = []
@@ -114,7 +114,7 @@ def rally_game(server: PlayerProfile, receiver: PlayerProfile, server_end: float
             targets = sample_targets(rng, hitter.profile, (n_candidates,), scalar.comfort)
             choice = yield Decision(scalar, hitter.profile, other.profile, rng, targets=targets)
             first = None
-        start = _execute(choice, first, hitter.profile, t, side, rng)
+        start = yield from _execute(choice, first, hitter.profile, t, side, rng)
         line_x = _meeting_line(choice, other.profile)
         last_allowed = index == max_strokes - 1
         meet = _meeting_rule(side, other.profile)
@@ -152,8 +152,12 @@ def rally_game(server: PlayerProfile, receiver: PlayerProfile, server_end: float
 
 
 def _execute(choice: Choice, first: tuple[float, float] | None, player: PlayerProfile, t: float, side: float,
-             rng: np.random.Generator) -> BallState:
-    """Give the ball just after the hit: the chosen shot with the player's execution noise."""
+             rng: np.random.Generator):
+    """Give the ball just after the hit: the chosen shot with the player's execution noise.
+
+    A generator step of the rally: it yields the :class:`Aim` whose launch it needs and is
+    sent that launch (the launches of many rallies are computed together).
+    """
     shots, k, hit = choice.shots, choice.index, choice.situation
     speed = float(shots.speed[k])
     sigma = float(error_std(player, speed, hit.comfort, hit.hit_z))
@@ -164,7 +168,7 @@ def _execute(choice: Choice, first: tuple[float, float] | None, player: PlayerPr
     topspin = float(shots.topspin[k]) if first is not None else float(stroke_topspin(player, actual_speed,
                                                                                      hit.comfort))
     position = np.array([hit.hit_x, hit.hit_y, hit.hit_z], dtype=float)
-    shot = launch(position, aim, actual_speed, topspin)
+    shot = yield Aim(position, aim, actual_speed, topspin)
     if shot.feasible:
         velocity, spin = shot.velocity, shot.spin
     elif not np.isfinite(shots.velocity[k]).all():  # nothing was playable: a flat swing at the aim

@@ -17,7 +17,7 @@ from joblib import delayed
 
 from .._version import __version__
 from ..features import FEATURE_NAMES
-from ..parallel import runner
+from ..parallel import active_cluster, runner
 from ..strokes import validate_strokes
 from .deciding import play_together
 from .physics import PhysicsSettings
@@ -28,6 +28,8 @@ RALLY_GAP = 30.0
 """Seconds between the starts of consecutive rallies on a match clock."""
 CHUNK = 50
 """Rallies per parallel task, played side by side (their shots are decided together)."""
+SERIAL_CHUNK = 200
+"""Rallies a single process plays side by side: larger groups of decisions, less numpy per shot."""
 
 
 @dataclass(frozen=True)
@@ -82,8 +84,9 @@ def simulate(scenario: Scenario, *, seed: int | None = None, n_jobs: int = 1, tr
     (the output does not depend on it); ``tracks`` records the ball at every physics step.
     """
     scenario = scenario.with_seed(seed)
-    tasks = [(m, start, min(start + CHUNK, match.rallies))
-             for m, match in enumerate(scenario.matches) for start in range(0, match.rallies, CHUNK)]
+    size = SERIAL_CHUNK if n_jobs == 1 and active_cluster() is None else CHUNK  # the output does not depend on it
+    tasks = [(m, start, min(start + size, match.rallies))
+             for m, match in enumerate(scenario.matches) for start in range(0, match.rallies, size)]
     results = runner(n_jobs, return_as="generator")(delayed(_play_chunk)(scenario, m, first, last, tracks)
                                                     for m, first, last in tasks)
     if progress:
