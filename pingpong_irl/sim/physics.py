@@ -67,6 +67,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk import ffi as _ffi
 from pymunk._chipmunk import lib as _cp  # the C engine pymunk wraps (see "Stepping" above)
 
 from ..ballistics import DRAG_FACTOR, MAGNUS_FACTOR
@@ -148,7 +149,7 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
     if start.z <= s.floor_z:
         raise ScenarioError(f"fly() start ball height z = {start.z} m is at or below the floor; "
                             f"expected > {s.floor_z}.")
-    space, body = _space(settings)
+    space, body, hook = _space(settings)
     body.flight = s
     body.position = (start.x, start.z)
     body.angular_velocity = -start.wy
@@ -170,7 +171,7 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
                     _launch(s, body, x, y, z, vx, vy, vz)
     finally:
         space._locked = False
-        _release(settings, space, body)
+        _release(settings, space, body, hook)
     return Flight(contacts=tuple(Contact(kind, t, x, y, z, BallState(t, x, y, z, *after))
                                  for kind, t, x, y, z, after in s.contacts),
                   end=BallState(*s.end), reason=s.reason,
@@ -182,14 +183,28 @@ _spare = threading.local()
 atexit.register(lambda: vars(_spare).clear())  # free them while pymunk's callbacks still exist
 
 
-def _space(settings: PhysicsSettings) -> tuple[pymunk.Space, pymunk.Body]:
-    """Give a clean engine space for ``settings``: this thread's idle one, or a new one."""
+def _space(settings: PhysicsSettings) -> tuple[pymunk.Space, pymunk.Body, object]:
+    """Give a clean engine space for ``settings``: this thread's idle one, or a new one.
+
+    The third value is the C velocity callback the ball's body steps with: :func:`_air_step`
+    bound to that body, called by chipmunk directly (pymunk's own dispatch, which looks the
+    body up and wraps gravity in a new vector at every step, costs a tenth of a step).
+    """
     spare = getattr(_spare, "spaces", None)
     found = spare.pop(settings, None) if spare else None  # taken out: a flight never shares its space
-    return found if found is not None else build_space(settings, velocity_func=_air_step)
+    if found is not None:
+        return found
+    space, body = build_space(settings, velocity_func=_air_step)
+
+    def step(_body, _gravity, _damping, dt, body=body):
+        _air_step(body, None, 0.0, dt)
+
+    hook = _ffi.callback("cpBodyVelocityFunc", step)
+    _cp.cpBodySetVelocityUpdateFunc(body._body, hook)
+    return space, body, hook
 
 
-def _release(settings: PhysicsSettings, space: pymunk.Space, body: pymunk.Body) -> None:
+def _release(settings: PhysicsSettings, space: pymunk.Space, body: pymunk.Body, hook: object) -> None:
     """Reset a space after a flight (no arbiter, angle or state survives) and keep it for the next."""
     for shape in list(body.shapes):  # removing the ball's shape drops its arbiters and cached impulses
         space.remove(shape)
@@ -201,7 +216,7 @@ def _release(settings: PhysicsSettings, space: pymunk.Space, body: pymunk.Body) 
         spare = _spare.spaces = {}
     if len(spare) >= 8:
         spare.pop(next(iter(spare)))
-    spare[settings] = (space, body)
+    spare[settings] = (space, body, hook)
 
 
 # --- the step ------------------------------------------------------------------------------
