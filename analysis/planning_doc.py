@@ -195,16 +195,32 @@ def slots(results: Path) -> dict[str, str]:
         out[f"{name}_command"] = f"python benchmarks/planning.py --rallies {s['rallies_per_horizon']} " \
                                  f"--seed {s['seed']} --scenarios {name}"
     if speed is not None:
+        p = speed["parallel"]
         rate = speed["planning_strokes_per_s_per_core"]
         out["speed_h"] = " / ".join(str(rate[f"H{h}"]) for h in (1, 2, 3))
         out["speed_h3"] = str(rate["H3"])
         out["speed_target"] = mark(rate["H3"] >= 200)
         out["speed_issue16"] = mark(rate["H3"] >= 400)
         out["speed_load"] = ", ".join(f"{x:.1f}" for x in speed["load_average"])
-        p = speed["parallel"]
         out["determinism"] = ("identical" if p["same_output_for_1_and_2_jobs"] else "**different**") + \
             f" ({p['strokes']} strokes, SHA-256 of the table {p['output_sha256']['1']})"
-        out["speed_command"] = f"python benchmarks/simulate.py --rallies {speed['rallies_per_run']}"
+        out["speed_command"] = f"python benchmarks/simulate.py --rallies {speed['rallies_per_run']}" + (
+            " --baseline DIR" if "baseline" in speed else "")
+        out["parallel_wall"], out["serial_wall"] = str(p["two_processes_s"]), str(p["one_process_s"])
+        physics = speed.get("physics_only", {})
+        out["physics_rate"] = str(physics.get("strokes_per_s", "(not measured)"))
+        out["bare_rate"] = str(physics.get("bare_pymunk_flights_per_s", "(not measured)"))
+        recorded = speed.get("same_strokes_as_recorded")
+        out["recorded"] = ("(not checked)" if recorded is None else "yes, all "
+                           f"{len(recorded)}" if all(recorded.values()) else
+                           "**no**: " + ", ".join(n for n, ok in recorded.items() if not ok))
+        base = speed.get("baseline")
+        out["baseline_sentence"] = "" if base is None else (
+            f"Against the previous code in the same run (`--baseline`, fresh processes in alternation, best of "
+            f"{base['rounds']}): {' / '.join(str(base['rates_baseline'][f'H{h}']) for h in (1, 2, 3))} before, "
+            f"{' / '.join(str(base['rates_current'][f'H{h}']) for h in (1, 2, 3))} now, "
+            f"{' / '.join(str(base['ratio'][f'H{h}']) for h in (1, 2, 3))}× at H = 1 / 2 / 3; strokes "
+            + ("identical." if base["same_strokes"] else "**different**."))
     if study is not None:
         test = study["rates"]["horizon_test"]["overall"]
         full = study["rates"]["full"]["overall"]

@@ -9,9 +9,14 @@ Prints JSON:
 * ``bare_pymunk``: the bare pymunk step rate for those flights' own step schedules, the
   ceiling any pymunk engine could reach;
 * ``parallel``: wall-clock speed-up of ``n_jobs=2`` over one process on the same scenario,
-  and whether both give the same strokes (the output depends on the seed alone).
+  and whether both give the same strokes (the output depends on the seed alone);
+* ``same_strokes_as_recorded``: every shipped scenario still gives its recorded strokes
+  (the content hashes of ``tests/golden_simulations.json``);
+* ``baseline`` (with ``--baseline DIR``, a checkout of other code): the same per-core rates of
+  both codes, measured in alternation in fresh processes, their ratio, and whether their
+  strokes are identical.
 
-    python benchmarks/simulate.py [--rallies 60] [--parallel-rallies 600]
+    python benchmarks/simulate.py [--rallies 60] [--parallel-rallies 600] [--baseline DIR]
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ import argparse
 import hashlib
 import json
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -35,7 +41,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from physics import bare_seconds  # noqa: E402  (the physics benchmark's bare-step timer)
 
 WEIGHTS = {"won": 3.0, "lost": -3.0, "opp_distance": 0.5, "cell_long_bh": 0.5}
-TARGET_H3 = 200.0
+TARGET_H3 = 400.0
+HERE = Path(__file__).resolve()
 
 
 def scenario(horizon: int, rallies: int, seed: int = 1):
@@ -52,6 +59,46 @@ def per_core_rate(horizon: int, rallies: int) -> tuple[float, object]:
     start = time.process_time()
     result = simulate(scenario(horizon, rallies))
     return len(result.strokes) / (time.process_time() - start), result.strokes
+
+
+def digest(strokes: pd.DataFrame) -> str:
+    """Give the content hash of a stroke table (as the golden-simulation test computes it)."""
+    return f"{int(pd.util.hash_pandas_object(strokes, index=False).sum()) % 2**64:016x}"
+
+
+def horizon_rates(rallies: int) -> dict:
+    """Give per-core rates and stroke hashes at H = 1, 2, 3 of the code this process imports."""
+    out = {}
+    for horizon in (1, 2, 3):
+        rate, strokes = per_core_rate(horizon, rallies)
+        out[f"H{horizon}"] = {"strokes_per_s": round(rate), "hash": digest(strokes)}
+    return out
+
+
+def against_baseline(directory: str, rallies: int, rounds: int = 2) -> dict:
+    """Measure this code and the code in ``directory`` in alternation, in fresh processes; give both and the ratio."""
+    runs: dict[str, list[dict]] = {"current": [], "baseline": []}
+    for _ in range(rounds):
+        for name, path in (("baseline", directory), ("current", str(HERE.parents[1]))):
+            env = {**os.environ, "PYTHONPATH": path}
+            done = subprocess.run([sys.executable, str(HERE), "--rates-only", "--rallies", str(rallies)], env=env,
+                                  capture_output=True, text=True, check=True)
+            runs[name].append(json.loads(done.stdout))
+    best = {name: {h: max(r[h]["strokes_per_s"] for r in found) for h in found[0]} for name, found in runs.items()}
+    return {"rates_current": best["current"], "rates_baseline": best["baseline"],
+            "ratio": {h: round(best["current"][h] / best["baseline"][h], 2) for h in best["current"]},
+            "same_strokes": all(runs["current"][0][h]["hash"] == runs["baseline"][0][h]["hash"]
+                                for h in runs["current"][0]),
+            "rounds": rounds, "best_of_rounds": True}
+
+
+def recorded_scenarios() -> dict:
+    """Tell, per shipped scenario, whether it still gives the strokes recorded in tests/golden_simulations.json."""
+    sys.path.insert(0, str(HERE.parents[1] / "tests"))
+    from test_sim_golden import GOLDEN, SCENARIOS, content_hash
+
+    golden = json.loads(GOLDEN.read_text(encoding="utf-8"))
+    return {name: content_hash(name) == golden.get(name) for name in SCENARIOS}
 
 
 def physics_only(strokes) -> dict:
@@ -92,8 +139,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rallies", type=int, default=60)
     parser.add_argument("--parallel-rallies", type=int, default=600)
+    parser.add_argument("--baseline", help="a checkout of other code to compare with (its rates and strokes)")
+    parser.add_argument("--rates-only", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     launch_table()  # built once per process (about 3 s); not part of any rate
+    if args.rates_only:
+        print(json.dumps(horizon_rates(args.rallies)))
+        return
     rates, strokes = {}, None
     for horizon in (1, 2, 3):
         rate, strokes = per_core_rate(horizon, args.rallies)
@@ -104,6 +156,8 @@ def main() -> None:
         "planning_strokes_per_s_per_core": rates,
         "physics_only": physics_only(strokes),
         "parallel": parallel_speedup(args.parallel_rallies),
+        "same_strokes_as_recorded": recorded_scenarios(),
+        **({"baseline": against_baseline(args.baseline, args.rallies)} if args.baseline else {}),
         "target_h3_strokes_per_s": TARGET_H3,
         "meets_target": bool(rates["H3"] >= TARGET_H3),
         "cpus": os.cpu_count(),
