@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 
 from pingpong_irl.sim import PhysicsSettings, parse_scenario
-from pingpong_irl.sim.deciding import Aim, Decision, answer, decide, launch_aims, play_together
+from pingpong_irl.sim.deciding import Aim, Decision, Line, answer, decide, launch_aims, meeting_lines, play_together
 from pingpong_irl.sim.rally import play_rally, rally_game
 
 
@@ -76,3 +76,14 @@ def test_launches_of_many_aims_at_once_equal_one_by_one():
         np.testing.assert_array_equal(shot.velocity, alone.velocity)
         np.testing.assert_array_equal(shot.spin, alone.spin)
         assert shot.feasible == alone.feasible
+
+
+def test_meeting_lines_of_many_balls_at_once_equal_one_by_one():
+    rng = np.random.default_rng(4)
+    lines = [Line(float(rng.uniform(0.3, 1.3)), float(rng.uniform(-0.7, 0.7)), float(rng.uniform(-0.4, 0.4)),
+                  np.array([rng.uniform(3, 15), rng.uniform(-2, 2), -rng.uniform(1, 5)]),
+                  np.array([rng.uniform(-50, 50), rng.uniform(-100, 200), 0.0]), float(rng.uniform(0.3, 1.2)))
+             for _ in range(12)]
+    together = meeting_lines(lines)
+    assert len(set(together)) == len(lines)
+    assert together == [meeting_lines([line])[0] for line in lines]

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..ballistics import launch
+from .meeting import hitting_point
 from .planning import Choice, Outlook, Shots, Situation, _draw, shots_to, window_values
 from .profiles import PlayerProfile
 
@@ -57,10 +58,32 @@ class ShotLaunch:
     feasible: np.bool_
 
 
+@dataclass(frozen=True)
+class Line:
+    """Where a receiver means to meet a planned ball: its bounce, heading, landing velocity (3,), spin (3,)
+    and the receiver's depth (the arguments of :func:`pingpong_irl.sim.meeting.hitting_point`)."""
+
+    bounce_x: float
+    bounce_y: float
+    heading: float
+    landing_velocity: np.ndarray
+    spin: np.ndarray
+    depth: float
+
+
+def meeting_lines(lines: list[Line]) -> list[float]:
+    """Give x of every receiver's meeting line in one call (the same values as one call each)."""
+    ball = hitting_point(np.array([a.bounce_x for a in lines]), np.array([a.bounce_y for a in lines]),
+                         np.array([a.heading for a in lines]), np.stack([a.landing_velocity for a in lines]),
+                         np.stack([a.spin for a in lines]), np.array([a.depth for a in lines]))
+    return [float(x) for x in ball.x]
+
+
 def answer(requests: list, n_lookahead: tuple[int, ...]) -> list:
-    """Give the answer to every request of waiting rallies, in order: a choice per decision, a launch per aim."""
+    """Give the answer to every request of waiting rallies, in order: a choice per decision, a launch per aim,
+    an x per meeting line."""
     out: list = [None] * len(requests)
-    for kind, solve in ((Decision, lambda rs: decide(rs, n_lookahead)), (Aim, launch_aims)):
+    for kind, solve in ((Decision, lambda rs: decide(rs, n_lookahead)), (Aim, launch_aims), (Line, meeting_lines)):
         members = [i for i, r in enumerate(requests) if isinstance(r, kind)]
         if members:
             for i, result in zip(members, solve([requests[i] for i in members]), strict=True):
@@ -112,7 +135,7 @@ def _decide_group(group: list[Decision], n_lookahead: tuple[int, ...]) -> list[C
 def play_together(games: list[Generator], n_lookahead: tuple[int, ...]) -> list:
     """Run rally generators side by side, deciding their waiting shots together; give their results in order."""
     results: list = [None] * len(games)
-    waiting: dict[int, Decision | Aim] = {}
+    waiting: dict[int, Decision | Aim | Line] = {}
     for i in range(len(games)):
         _advance(games, i, None, waiting, results)
     while waiting:

@@ -16,9 +16,9 @@ import numpy as np
 
 from ..features import DEFAULT_ELBOW_OFFSET
 from ..table import HALF_LENGTH
-from .deciding import Aim, Decision, answer
+from .deciding import Aim, Decision, Line, answer
 from .footwork import OFF_BALANCE, receive, recover
-from .meeting import hitting_point, meeting_after_bounce
+from .meeting import meeting_after_bounce
 from .physics import BallState, Flight, PhysicsSettings, fly
 from .planning import Choice, Situation, error_std, sample_targets, stroke_topspin
 from .profiles import PlayerProfile
@@ -87,7 +87,8 @@ def rally_game(server: PlayerProfile, receiver: PlayerProfile, server_end: float
                *, start_time: float, n_candidates: int, max_strokes: int, physics: PhysicsSettings,
                record: bool = False):
     """Play one rally as a generator: it yields a :class:`Decision` per shot and is sent the chosen
-    :class:`Choice`, yields the :class:`Aim` of the executed shot and is sent its launch, and returns
+    :class:`Choice`, yields the :class:`Aim` of the executed shot and is sent its launch, yields the
+    receiver's planned meeting :class:`Line` and is sent its x, and returns
     the :class:`RallyResult`; many rallies can so be decided together (:mod:`.deciding`)."""
     hitter = Player(server, server_end, 0.0, 0.0, start_time)
     other = Player(receiver, -server_end, -server_end * receiver.home_y, 0.0, start_time)
@@ -115,7 +116,7 @@ def rally_game(server: PlayerProfile, receiver: PlayerProfile, server_end: float
             choice = yield Decision(scalar, hitter.profile, other.profile, rng, targets=targets)
             first = None
         start = yield from _execute(choice, first, hitter.profile, t, side, rng)
-        line_x = _meeting_line(choice, other.profile)
+        line_x = yield _meeting_line(choice, other.profile)
         last_allowed = index == max_strokes - 1
         meet = _meeting_rule(side, other.profile)
         flight = fly(start, stop_x=None if last_allowed else side * line_x, settings=physics, record=record,
@@ -200,13 +201,12 @@ def _meeting_rule(side: float, receiver: PlayerProfile):
     return line
 
 
-def _meeting_line(choice: Choice, receiver: PlayerProfile) -> float:
-    """Give x (hitter's frame) of the line where the receiver means to meet the planned ball."""
+def _meeting_line(choice: Choice, receiver: PlayerProfile) -> Line:
+    """Give the request for x (hitter's frame) of the line where the receiver means to meet the planned ball."""
     shots, k, hit = choice.shots, choice.index, choice.situation
     heading = np.arctan2(shots.target_y[k] - hit.hit_y, shots.target_x[k] - hit.hit_x)
-    ball = hitting_point(shots.target_x[k], shots.target_y[k], heading, shots.landing_velocity[k], shots.spin[k],
-                         receiver.depth)
-    return float(ball.x)
+    return Line(shots.target_x[k], shots.target_y[k], heading, shots.landing_velocity[k], shots.spin[k],
+                receiver.depth)
 
 
 def _tilt(velocity: np.ndarray, angle: float) -> np.ndarray:
