@@ -4,7 +4,18 @@ import numpy as np
 import pandas as pd
 
 from pingpong_irl.sim import PhysicsSettings, parse_scenario
-from pingpong_irl.sim.deciding import Aim, Decision, Line, answer, decide, launch_aims, meeting_lines, play_together
+from pingpong_irl.sim.deciding import (
+    Aim,
+    Decision,
+    Line,
+    Reach,
+    answer,
+    decide,
+    launch_aims,
+    meeting_lines,
+    play_together,
+    receptions,
+)
 from pingpong_irl.sim.rally import play_rally, rally_game
 
 
@@ -87,3 +98,15 @@ def test_meeting_lines_of_many_balls_at_once_equal_one_by_one():
     together = meeting_lines(lines)
     assert len(set(together)) == len(lines)
     assert together == [meeting_lines([line])[0] for line in lines]
+
+
+def test_receptions_of_many_receivers_at_once_equal_one_by_one():
+    rng = np.random.default_rng(5)
+    reaches = [Reach(*(float(v) for v in (rng.uniform(-1, 1), rng.uniform(0.3, 1.2), rng.uniform(-0.5, 0.5),
+                                          rng.uniform(-1, 1), rng.uniform(0, 0.8), rng.uniform(5, 30),
+                                          rng.uniform(0, 0.6), rng.uniform(0.15, 0.4), rng.uniform(6, 12),
+                                          rng.uniform(3, 5), rng.uniform(0.5, 0.9)))) for _ in range(12)]
+    together = receptions(reaches)
+    assert len({float(r.margin) for r in together}) == len(reaches)
+    for reach, met in zip(reaches, together, strict=True):
+        assert met == receptions([reach])[0]

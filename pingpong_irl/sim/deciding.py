@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..ballistics import launch
+from .footwork import Reception, receive
 from .meeting import hitting_point
 from .planning import Choice, Outlook, Shots, Situation, _draw, shots_to, window_values
 from .profiles import PlayerProfile
@@ -79,11 +80,38 @@ def meeting_lines(lines: list[Line]) -> list[float]:
     return [float(x) for x in ball.x]
 
 
+@dataclass(frozen=True)
+class Reach:
+    """A receiver meeting a flown ball: the arguments of :func:`pingpong_irl.sim.footwork.receive`, one each."""
+
+    ball_y: float
+    time_to_ball: float
+    body_y: float
+    body_vy: float
+    elbow_distance: float
+    ball_speed: float
+    forward_distance: float
+    reaction_time: float
+    acceleration: float
+    top_speed: float
+    reach: float
+
+
+def receptions(reaches: list[Reach]) -> list[Reception]:
+    """Give every receiver's reception in one call (the same values as one call each)."""
+    column = {f: np.array([getattr(r, f) for r in reaches]) for f in Reach.__dataclass_fields__}
+    ball = [column.pop(f) for f in ("ball_y", "time_to_ball", "body_y", "body_vy", "elbow_distance", "ball_speed",
+                                    "forward_distance")]
+    met = receive(*ball, **column)
+    return [Reception(*(getattr(met, f)[r] for f in Reception.__dataclass_fields__)) for r in range(len(reaches))]
+
+
 def answer(requests: list, n_lookahead: tuple[int, ...]) -> list:
     """Give the answer to every request of waiting rallies, in order: a choice per decision, a launch per aim,
-    an x per meeting line."""
+    an x per meeting line, a reception per reach."""
     out: list = [None] * len(requests)
-    for kind, solve in ((Decision, lambda rs: decide(rs, n_lookahead)), (Aim, launch_aims), (Line, meeting_lines)):
+    for kind, solve in ((Decision, lambda rs: decide(rs, n_lookahead)), (Aim, launch_aims), (Line, meeting_lines),
+                        (Reach, receptions)):
         members = [i for i, r in enumerate(requests) if isinstance(r, kind)]
         if members:
             for i, result in zip(members, solve([requests[i] for i in members]), strict=True):
@@ -135,7 +163,7 @@ def _decide_group(group: list[Decision], n_lookahead: tuple[int, ...]) -> list[C
 def play_together(games: list[Generator], n_lookahead: tuple[int, ...]) -> list:
     """Run rally generators side by side, deciding their waiting shots together; give their results in order."""
     results: list = [None] * len(games)
-    waiting: dict[int, Decision | Aim | Line] = {}
+    waiting: dict[int, Decision | Aim | Line | Reach] = {}
     for i in range(len(games)):
         _advance(games, i, None, waiting, results)
     while waiting:

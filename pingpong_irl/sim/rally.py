@@ -16,8 +16,8 @@ import numpy as np
 
 from ..features import DEFAULT_ELBOW_OFFSET
 from ..table import HALF_LENGTH
-from .deciding import Aim, Decision, Line, answer
-from .footwork import OFF_BALANCE, receive, recover
+from .deciding import Aim, Decision, Line, Reach, answer
+from .footwork import OFF_BALANCE, recover
 from .meeting import meeting_after_bounce
 from .physics import BallState, Flight, PhysicsSettings, fly
 from .planning import Choice, Situation, error_std, sample_targets, stroke_topspin
@@ -88,7 +88,8 @@ def rally_game(server: PlayerProfile, receiver: PlayerProfile, server_end: float
                record: bool = False):
     """Play one rally as a generator: it yields a :class:`Decision` per shot and is sent the chosen
     :class:`Choice`, yields the :class:`Aim` of the executed shot and is sent its launch, yields the
-    receiver's planned meeting :class:`Line` and is sent its x, and returns
+    receiver's planned meeting :class:`Line` and is sent its x, yields the receiver's :class:`Reach`
+    of the flown ball and is sent its reception, and returns
     the :class:`RallyResult`; many rallies can so be decided together (:mod:`.deciding`)."""
     hitter = Player(server, server_end, 0.0, 0.0, start_time)
     other = Player(receiver, -server_end, -server_end * receiver.home_y, 0.0, start_time)
@@ -132,7 +133,7 @@ def rally_game(server: PlayerProfile, receiver: PlayerProfile, server_end: float
             rows.append(row)
             break
         row.update(bounce_x=bounce.x, bounce_y=bounce.y, t_bounce=bounce.t)
-        met = _meet(flight, other, start, side) if flight.reason == "hit_line" else None
+        met = (yield from _meet(flight, other, start, side)) if flight.reason == "hit_line" else None
         if met is None or last_allowed:
             row.update(outcome="winner")
             rows.append(row)
@@ -232,7 +233,10 @@ def _legal_bounce(flight: Flight, side: float, serve: bool):
 
 
 def _meet(flight: Flight, receiver: Player, start: BallState, side: float):
-    """Give the receiver's reception of a ball at its hitting line, or None when out of reach."""
+    """Give the receiver's reception of a ball at its hitting line, or None when out of reach.
+
+    A generator step of the rally: it yields the :class:`Reach` it needs and is sent the reception.
+    """
     second = [c for c in flight.contacts if c.kind == "table" and side * c.x > 0][1:]
     if second:  # bounced twice before the receiver's line
         return None
@@ -240,9 +244,9 @@ def _meet(flight: Flight, receiver: Player, start: BallState, side: float):
     p = receiver.profile
     speed = float(np.sqrt(end.vx**2 + end.vy**2 + end.vz**2))
     off_balance = max(receiver.steady - start.t, 0.0)  # a receiver still off balance reacts late
-    met = receive(end.y, end.t - start.t, receiver.y, receiver.vy, abs(end.y - receiver.elbow), speed,
-                  HALF_LENGTH + p.depth - side * end.x, reaction_time=p.reaction_time + off_balance,
-                  acceleration=p.max_lateral_acceleration, top_speed=p.max_lateral_speed, reach=p.reach)
+    met = yield Reach(end.y, end.t - start.t, receiver.y, receiver.vy, abs(end.y - receiver.elbow), speed,
+                      HALF_LENGTH + p.depth - side * end.x, p.reaction_time + off_balance,
+                      p.max_lateral_acceleration, p.max_lateral_speed, p.reach)
     return met if float(met.margin) >= 0.0 else None
 
 
