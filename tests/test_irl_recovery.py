@@ -187,8 +187,8 @@ def skilled():
 @pytest.mark.slow
 def test_every_method_recovers_a_player_against_a_skilled_opponent(skilled):
     # The opponent plans too (rationality 5), so the subject's states and outcomes are not a feeder's.
-    # Measured (seed 7, 536 subject strokes): see the figures in the assertion message when it fails;
-    # the recovery grid and its medians are in docs/rewards.md.
+    # Measured (seed 7, 536 subject strokes): RE 0.902, MMS 0.908, MMG 0.907, every won > 0 > lost; the
+    # recovery grid's medians over players and seeds are in docs/rewards.md.
     truth = skilled.truth["players"]["subject"]["weights"]
     cosines, signs = {}, {}
     for name, est in {"re": RelativeEntropyIRL(horizon=1, random_state=0),
