@@ -109,6 +109,24 @@ def test_bad_arguments_are_refused(toy):
         compare_horizons(toy, ["expert"], max_horizon=1)
     with pytest.raises(Exception, match="method"):
         compare_horizons(toy, ["expert"], method="svm")
+    with pytest.raises(Exception, match="feature_sets"):  # the pick is the horizon-test set's: it always runs
+        compare_horizons(toy, ["expert"], feature_sets=("full",))
+
+
+def test_only_the_feature_sets_asked_for_are_compared(monkeypatch, toy):
+    asked = []
+
+    def cell(strokes, experts, baseline, method, horizon, features, random_state):
+        asked.append((horizon, features))
+        ll = pd.Series(-1.0 - 0.1 * horizon, index=strokes.index[:40])
+        return {"log_likelihood": ll, "rallies": pd.Series(np.arange(40) // 4, index=ll.index),
+                "reward_difference": None, "reward_difference_by_player": {}, "auc": None, "fit_warnings": []}
+
+    monkeypatch.setattr(horizons, "_one_horizon", cell)
+    study = compare_horizons(toy, ["expert"], max_horizon=2, feature_sets=("horizon_test",))
+    assert set(study.feature_sets) == {"horizon_test"} and len(asked) == 2
+    assert all(features is not None and "opp_distance" not in features for _, features in asked)
+    assert study.to_dict()["best_horizon"] == study.best_horizon
 
 
 def test_the_study_dictionary_has_the_documented_shape():

@@ -7,7 +7,8 @@ player; the simulation is kept in the disk cache, :mod:`.simulation_cache`) and 
 * **what each player tries to achieve** — every method (RE, MMS, MMG) at H = 1–3 on the
   experts against the naive players, and RE on each expert alone at its horizon, each
   compared with the true reward (cosine of standardised, cell-centred weights);
-* **how far ahead each subject plans** — the horizon study (:mod:`.horizons`) per subject;
+* **how far ahead each subject plans** — the horizon study (:mod:`.horizons`) per subject, on
+  the horizon-test features its verdict rests on (``pingpong-irl horizons`` adds every feature);
 * **who is an expert** — the skill study (:mod:`.skill`), leave one player out;
 * **which styles exist** — Dirichlet-process clustering of the subjects (:mod:`pingpong_irl.cluster`).
 
@@ -129,7 +130,7 @@ def _horizon_study(strokes, experts, novices, players, max_horizon, n_jobs, step
     out = {}
     for player in step(experts + novices, "horizons"):
         study = compare_horizons(strokes, [player], None, method="re", max_horizon=max_horizon, random_state=0,
-                                 n_jobs=n_jobs)
+                                 feature_sets=("horizon_test",), n_jobs=n_jobs)
         found = study.to_dict()
         out[player] = {"true_horizon": int(players[player]["horizon"]), "best_horizon": found["best_horizon"],
                        "reason": found["reason"], "study": found}

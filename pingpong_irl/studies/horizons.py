@@ -101,12 +101,18 @@ class HorizonStudy:
         return "\n".join(lines)
 
 
+FEATURE_SETS = ("full", "horizon_test")
+"""The comparisons the study can run: every feature, and the horizon-test set (the one its pick comes from)."""
+
+
 def compare_horizons(strokes: pd.DataFrame, experts, baseline=None, *, method: str = "re", max_horizon: int = 3,
-                     features=None, random_state: int = 0, n_jobs=None, progress=None) -> HorizonStudy:
+                     features=None, feature_sets=FEATURE_SETS, random_state: int = 0, n_jobs=None,
+                     progress=None) -> HorizonStudy:
     """Run the horizon study of ``experts`` (see the module docstring); ``baseline`` defaults to every other player.
 
     ``features`` restricts the full set (the horizon-test set is it without
-    :data:`FUTURE_PROXIES`); ``progress`` wraps the list of fits (e.g. a progress bar).
+    :data:`FUTURE_PROXIES`); ``feature_sets`` the comparisons run (the horizon-test set always,
+    since the pick is its); ``progress`` wraps the list of fits (e.g. a progress bar).
     """
     table = validate_strokes(strokes)
     if method not in ("re", "mms", "mmg"):
@@ -119,7 +125,10 @@ def compare_horizons(strokes: pd.DataFrame, experts, baseline=None, *, method: s
     full = None if features is None else tuple(features)
     test = tuple(n for n in (FEATURE_NAMES if full is None else full) if n not in FUTURE_PROXIES)
     horizons = list(range(1, int(max_horizon) + 1))
-    sets = {"full": full, "horizon_test": test}
+    unknown = sorted(set(feature_sets) - set(FEATURE_SETS))
+    if unknown or "horizon_test" not in feature_sets:
+        raise FitError(f"feature_sets: expected 'horizon_test' and optionally 'full', got {list(feature_sets)!r}.")
+    sets = {name: chosen for name, chosen in (("full", full), ("horizon_test", test)) if name in feature_sets}
     jobs = [(name, h) for name in sets for h in horizons]
     runs = runner(n_jobs)(delayed(_one_horizon)(table, experts, baseline, method, h, sets[name], random_state)
                           for name, h in (progress(jobs) if progress else jobs))
