@@ -20,6 +20,7 @@ planning does). The study's ``best_horizon`` is the horizon-test set's.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -29,7 +30,7 @@ from joblib import delayed
 from sklearn.base import clone
 from sklearn.metrics import roc_auc_score
 
-from ..errors import FitError
+from ..errors import FitError, FitWarning
 from ..irl import RelativeEntropyIRL, make_estimator
 from ..irl.bootstrap import group_mean_interval
 from ..irl.data import player_list, resolve_players
@@ -100,12 +101,18 @@ class HorizonStudy:
         return "\n".join(lines)
 
 
+FEATURE_SETS = ("full", "horizon_test")
+"""The comparisons the study can run: every feature, and the horizon-test set (the one its pick comes from)."""
+
+
 def compare_horizons(strokes: pd.DataFrame, experts, baseline=None, *, method: str = "re", max_horizon: int = 3,
-                     features=None, random_state: int = 0, n_jobs=None, progress=None) -> HorizonStudy:
+                     features=None, feature_sets=FEATURE_SETS, random_state: int = 0, n_jobs=None,
+                     progress=None) -> HorizonStudy:
     """Run the horizon study of ``experts`` (see the module docstring); ``baseline`` defaults to every other player.
 
     ``features`` restricts the full set (the horizon-test set is it without
-    :data:`FUTURE_PROXIES`); ``progress`` wraps the list of fits (e.g. a progress bar).
+    :data:`FUTURE_PROXIES`); ``feature_sets`` the comparisons run (the horizon-test set always,
+    since the pick is its); ``progress`` wraps the list of fits (e.g. a progress bar).
     """
     table = validate_strokes(strokes)
     if method not in ("re", "mms", "mmg"):
@@ -118,7 +125,10 @@ def compare_horizons(strokes: pd.DataFrame, experts, baseline=None, *, method: s
     full = None if features is None else tuple(features)
     test = tuple(n for n in (FEATURE_NAMES if full is None else full) if n not in FUTURE_PROXIES)
     horizons = list(range(1, int(max_horizon) + 1))
-    sets = {"full": full, "horizon_test": test}
+    unknown = sorted(set(feature_sets) - set(FEATURE_SETS))
+    if unknown or "horizon_test" not in feature_sets:
+        raise FitError(f"feature_sets: expected 'horizon_test' and optionally 'full', got {list(feature_sets)!r}.")
+    sets = {name: chosen for name, chosen in (("full", full), ("horizon_test", test)) if name in feature_sets}
     jobs = [(name, h) for name in sets for h in horizons]
     runs = runner(n_jobs)(delayed(_one_horizon)(table, experts, baseline, method, h, sets[name], random_state)
                           for name, h in (progress(jobs) if progress else jobs))
@@ -158,6 +168,25 @@ def held_out_log_likelihood(strokes: pd.DataFrame, experts, horizon: int, featur
 
 
 def _one_horizon(strokes, experts, baseline, method, horizon, features, random_state) -> dict:
+    """Give one (feature set, horizon) cell of the study, its fits' warnings recorded rather than printed.
+
+    The cell runs in a worker process, where a warning would go straight to the worker's
+    stderr; the study keeps each distinct message, with a count, in its diagnostics.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", FitWarning)
+        cell = _horizon_cell(strokes, experts, baseline, method, horizon, features, random_state)
+    counts: dict[str, int] = {}
+    for w in caught:
+        if issubclass(w.category, FitWarning):
+            counts[str(w.message)] = counts.get(str(w.message), 0) + 1
+        else:  # not the fits' own: pass it on as it came
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    cell["fit_warnings"] = [{"message": m, "count": c} for m, c in counts.items()]
+    return cell
+
+
+def _horizon_cell(strokes, experts, baseline, method, horizon, features, random_state) -> dict:
     """Give one (feature set, horizon) cell of the study: held-out scores, reward difference, AUC."""
     ll = held_out_log_likelihood(strokes, experts, horizon, features, random_state=random_state)
     params = {"horizon": horizon, "features": None if features is None else list(features),
@@ -218,7 +247,9 @@ def _decide(per_horizon: dict[int, dict], features, random_state: int) -> Horizo
     else:
         reason = f"H = {best} explains held-out shots best, and its lead over every other horizon is clear"
         pick = best
-    return HorizonComparison(features, rows, pick, reason, {"held_out_strokes": int(len(frame))})
+    warned = {f"H{h}": run.get("fit_warnings", []) for h, run in per_horizon.items() if run.get("fit_warnings")}
+    return HorizonComparison(features, rows, pick, reason, {"held_out_strokes": int(len(frame)),
+                                                            "fit_warnings": warned})
 
 
 def _rallies_of(frame: pd.DataFrame, run: dict) -> np.ndarray:
