@@ -105,3 +105,21 @@ def test_default_fits_on_tt3d_and_palsim_learn_or_give_the_one_sentence_reason(t
             assert not out.exists() and "Traceback" not in said
             message = said.removeprefix("pingpong-irl: error: ")
             assert message.endswith(".") and message.count(". ") == 0 and "\n" not in message, said
+
+
+@pytest.mark.realdata
+def test_the_macao_zones_file_learns_a_dislike_of_failing_without_the_won_lost_drift(tmp_path):
+    import json
+
+    # 51 strokes of Lebrun: too few landed balls for the winner trees, so won is left out (before: won +47.7 and
+    # lost +11.1 per std, drifting along the one combination of the two the data identify).
+    strokes = _loaded("lyon", [_data("lyon", "2022_macao_china_annotation_all.csv")], tmp_path)
+    for method in ("re", "mms", "mmg"):
+        code, out = _infer(strokes, method, 1, "LEBRUN", tmp_path)
+        assert code == 0, method
+        result = json.loads(out.read_text())
+        assert "won" not in result["weights"], method
+        assert any("won cannot be told apart from lost" in w for w in result["diagnostics"]["warnings"]), method
+        assert max(abs(w["per_std"]) for w in result["weights"].values()) < 5, (method, result["weights"])
+        if method == "re":
+            assert result["weights"]["lost"]["raw"] < 0, result["weights"]["lost"]
