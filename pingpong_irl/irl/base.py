@@ -23,6 +23,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from ..errors import FitError, FitWarning
 from ..features import CELL_FEATURES, compute_features
+from ..parameters import check_parameters
 from ..strokes import validate_strokes
 from ..windows import check_horizon, window_means, window_members
 from .data import StrokeData, prepare_strokes
@@ -49,8 +50,10 @@ class IRLEstimator(BaseEstimator):
         """Learn the experts' reward from the FULL stroke table; give ``self``.
 
         ``experts`` and ``baseline`` are player ids (a list or a comma-separated string);
-        the baseline defaults to every other player who hits in the table.
+        the baseline defaults to every other player who hits in the table. The parameters
+        are checked first, before any data is read.
         """
+        check_parameters(self)
         started = time.perf_counter()
         with _collected_warnings() as notes:
             rng = np.random.default_rng(self.random_state)

@@ -98,10 +98,6 @@ class MaxMarginGameIRL(IRLEstimator):
         self.n_jobs = n_jobs
         self.random_state = random_state
 
-    def fit(self, strokes, experts, baseline=None):
-        check_parameters(self)
-        return super().fit(strokes, experts, baseline)
-
     def fit_game_values(self, expert_returns, baseline_returns, baseline_players=None, feature_names=None):
         """Fit on precomputed game values F(τ) (rows: rallies, raw units), the players setting; give ``self``.
 
@@ -233,10 +229,6 @@ class MaxMarginStateIRL(IRLEstimator):
         self.bootstrap = bootstrap
         self.n_jobs = n_jobs
         self.random_state = random_state
-
-    def fit(self, strokes, experts, baseline=None):
-        check_parameters(self)
-        return super().fit(strokes, experts, baseline)
 
     def fit_windows(self, expert_windows, baseline_windows, expert_states, baseline_states, feature_names=None):
         """Fit on precomputed H-window mean features and state vectors (rows: strokes), the players setting.

@@ -84,10 +84,6 @@ class RelativeEntropyIRL(IRLEstimator):
         self.n_jobs = n_jobs
         self.random_state = random_state
 
-    def fit(self, strokes, experts, baseline=None):
-        check_parameters(self)
-        return super().fit(strokes, experts, baseline)
-
     @property
     def _sampled(self) -> bool:
         return self.alternatives != "players"
