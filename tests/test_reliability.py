@@ -109,19 +109,27 @@ def test_a_killed_report_keeps_the_previous_report_and_a_rerun_succeeds(work, tm
     report = ["report", strokes, "--out", "rep", "--quiet", "--n-jobs", "1", "--seed", "1"]
     _run([*report, "--bootstrap", "3"], tmp_path)
     before = _files(tmp_path / "rep")
+    report_before = (tmp_path / "rep" / "report.json").read_bytes()
     _interrupt([*report, "--bootstrap", "400"], tmp_path, signal.SIGKILL, after_s=4.0)
     assert _files(tmp_path / "rep") == before  # the page and its files as the previous run left them
     _run([*report, "--bootstrap", "3"], tmp_path)
     after = _files(tmp_path / "rep")
     assert not any(".report-staging" in name for name in after)  # the killed run's staging folder is gone
-    assert after == before  # the same inputs and seed: the same report
+    assert set(after) == set(before)
+    same = {name for name in after if after[name] == before[name]}
+    assert same == set(after) - {"report.json"}  # the same inputs and seed: the same page and figures
+    rerun, first = (_comparable(tmp_path / "rep" / "report.json"), _comparable_bytes(report_before))
+    assert rerun == first  # and the same numbers, apart from the fits' measured wall times
 
 
 def _comparable(path: Path) -> bytes:
     """Give the file's bytes; a JSON result without the fit's measured wall time and the recorded n_jobs."""
-    if path.suffix != ".json":
-        return path.read_bytes()
-    data = json.loads(path.read_text())
+    return path.read_bytes() if path.suffix != ".json" else _comparable_bytes(path.read_bytes())
+
+
+def _comparable_bytes(content: bytes) -> bytes:
+    """Give a JSON result's bytes without the fits' measured wall times and the recorded n_jobs."""
+    data = json.loads(content)
 
     def strip(value):
         if isinstance(value, dict):
