@@ -187,3 +187,18 @@ def test_re_players_epsilon_uses_the_range_over_expert_and_baseline_windows():
 def test_re_sampled_needs_one_set_of_alternatives_per_expert_window():
     with pytest.raises(FitError, match="one set of alternatives"):
         RelativeEntropyIRL().fit_windows([[0.0], [1.0]], [[[1.0]]])
+
+
+def test_re_objectives_stay_finite_where_plain_exponentials_overflow():
+    from pingpong_irl.irl.problems import ChoiceProblem, PlayersProblem
+
+    rng = np.random.default_rng(0)
+    theta = np.array([900.0, -700.0])  # e^(θ·F) overflows float64 for |θ·F| > 709
+    options = rng.normal(0.0, 1.0, (5, 6, 2))
+    choice = ChoiceProblem(options[:, :1], np.zeros((5, 1)), options, np.zeros((5, 6)), np.arange(5))
+    value, gradient = choice.objective(theta)
+    assert np.isfinite(value) and np.all(np.isfinite(gradient)) and np.all(np.isfinite(choice.per_set(theta)))
+    samples = PlayersProblem(rng.normal(0.0, 1.0, (4, 2)), rng.normal(0.0, 1.0, (50, 2)), np.ones(50), np.arange(4),
+                             np.arange(50))
+    value, gradient = samples.objective(theta)
+    assert np.isfinite(value) and np.all(np.isfinite(gradient))
