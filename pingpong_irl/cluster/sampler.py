@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from math import lgamma
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -47,6 +46,7 @@ from threadpoolctl import threadpool_limits
 from .crp import crp_log_prior, sample_alpha
 from .likelihood import PlayerLikelihood
 from .mala import adapt_log_step, mala_step
+from .split_merge import SplitMerge
 
 
 @dataclass(frozen=True)
@@ -130,7 +130,7 @@ def _run(likelihood, modes, chol, settings, seed, progress, position) -> ChainTr
                       float(np.exp(log_step)), time.perf_counter() - started)
 
 
-class _State:
+class _State(SplitMerge):
     """The chain's state and its moves.
 
     ``L`` (P, K) caches every player's log-likelihood under every cluster reward; ``grad``
@@ -254,88 +254,6 @@ class _State:
                 self.moves["deaths_accepted"] += 1
                 self.c[i], self.fresh[i] = j, False
                 self._remove(a)
-
-    # --- split-merge -------------------------------------------------------------------
-
-    def _allocation(self, i: int, j: int, rest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Give, for the players ``rest``, the log probabilities of joining i's side and j's side in a split.
-
-        From how well each explains its shots by i's own mode against j's: fixed by the
-        data, so that a split's allocation probability is known when the reverse merge is scored.
-        """
-        diff = self.mode_fit[rest, i] - self.mode_fit[rest, j]
-        return -np.logaddexp(0.0, -diff), -np.logaddexp(0.0, diff)
-
-    def _group(self, members: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Give the mean and Cholesky factor of the precision of the product of the members' Laplace factors."""
-        precision = np.eye(self.lik.d) / self.var + self.h_lik[members].sum(axis=0)
-        factor = np.linalg.cholesky(precision)
-        return np.linalg.solve(precision, self.h_mean[members].sum(axis=0)), factor
-
-    def _log_group(self, group, theta: np.ndarray) -> float:
-        mean, factor = group
-        z = factor.T @ (theta - mean)
-        return float(-0.5 * len(theta) * np.log(2.0 * np.pi) + np.log(np.diagonal(factor)).sum() - 0.5 * z @ z)
-
-    def _draw(self, group) -> np.ndarray:
-        mean, factor = group
-        return mean + np.linalg.solve(factor.T, self.rng.standard_normal(len(mean)))
-
-    def _fits(self, players: np.ndarray, theta: np.ndarray) -> np.ndarray:
-        """Give (len(players), M) log-likelihoods of the listed players only under the rewards ``theta``."""
-        return np.stack([self.lik.player(int(q), theta)[0] for q in players]) if len(players) else \
-            np.zeros((0, len(theta)))
-
-    def _split(self, i: int, j: int) -> None:
-        """Propose to split i's cluster into i's side (a new cluster) and j's side, both rewards redrawn.
-
-        The others go to i's side with :meth:`_allocation`'s probabilities; each side's reward
-        is drawn from the product of its members' Laplace factors. The reverse move is the
-        merge of the same ordered pair, whose reward is drawn from the product over both sides.
-        """
-        self.moves["splits_proposed"] += 1
-        k = self.c[i]
-        members = np.flatnonzero(self.c == k)
-        rest = members[(members != i) & (members != j)]
-        to_i, to_j = self._allocation(i, j, rest)
-        u = np.log(self.rng.random(len(rest))) < to_i
-        side_i, side_j = np.append(rest[u], i), np.append(rest[~u], j)
-        gi, gj, gs = self._group(side_i), self._group(side_j), self._group(members)
-        ti, tj = self._draw(gi), self._draw(gj)
-        fit = self._fits(members, np.stack([ti, tj]))
-        on_i = np.isin(members, side_i)
-        log_target = (np.log(self.alpha) + lgamma(len(side_i)) + lgamma(len(side_j)) - lgamma(len(members))
-                      + self.log_prior(ti) + self.log_prior(tj) - self.log_prior(self.theta[k])
-                      + fit[on_i, 0].sum() + fit[~on_i, 1].sum() - self.L[members, k].sum())
-        log_forward = (to_i[u].sum() + to_j[~u].sum() + self._log_group(gi, ti)
-                       + self._log_group(gj, tj))
-        if np.log(self.rng.random()) < log_target + self._log_group(gs, self.theta[k]) - log_forward:
-            self.moves["splits_accepted"] += 1
-            self._replace(k, tj)
-            self._open(side_i, ti)
-
-    def _merge(self, i: int, j: int) -> None:
-        """Propose to merge i's cluster into j's with a reward redrawn; the reverse of :meth:`_split`."""
-        self.moves["merges_proposed"] += 1
-        a, b = self.c[i], self.c[j]
-        side_i, side_j = np.flatnonzero(self.c == a), np.flatnonzero(self.c == b)
-        members = np.sort(np.concatenate([side_i, side_j]))
-        rest = members[(members != i) & (members != j)]
-        to_i, to_j = self._allocation(i, j, rest)
-        u = np.isin(rest, side_i)
-        gi, gj, gs = self._group(side_i), self._group(side_j), self._group(members)
-        ts = self._draw(gs)
-        fit = self._fits(members, ts[None, :])[:, 0]
-        log_target = (lgamma(len(members)) - np.log(self.alpha) - lgamma(len(side_i)) - lgamma(len(side_j))
-                      + self.log_prior(ts) - self.log_prior(self.theta[a]) - self.log_prior(self.theta[b])
-                      + fit.sum() - self.L[side_i, a].sum() - self.L[side_j, b].sum())
-        log_reverse = (to_i[u].sum() + to_j[~u].sum() + self._log_group(gi, self.theta[a])
-                       + self._log_group(gj, self.theta[b]))
-        if np.log(self.rng.random()) < log_target + log_reverse - self._log_group(gs, ts):
-            self.moves["merges_accepted"] += 1
-            self.c[side_i] = b
-            self._replace(b, ts)
-            self._remove(a)
 
     # --- cluster bookkeeping -----------------------------------------------------------
 
