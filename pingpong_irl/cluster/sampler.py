@@ -153,6 +153,7 @@ class _State(SplitMerge):
         self.theta = modes.copy()
         self.L = likelihood.evaluate(self.theta)
         self.mode_fit = self.L.copy()  # L_l(mode of player i): the split moves' allocation
+        self.top = np.diagonal(self.mode_fit) - (modes * modes).sum(axis=1) / (2.0 * self.var)
         self.grad = np.zeros((p, likelihood.d))
         self.fresh = np.zeros(p, dtype=bool)
         self.moves = {"births_proposed": 0, "births_accepted": 0, "deaths_proposed": 0, "deaths_accepted": 0,

@@ -22,7 +22,8 @@ class SplitMerge:
 
     Needs, besides the state, its likelihood ``lik``, ``rng``, ``alpha``, prior variance ``var``,
     ``log_prior``, the bookkeeping ``_open``, ``_replace`` and ``_remove``, and the move counts
-    ``moves``; ``mode_fit`` (P, P) (player l's log-likelihood under player i's own mode), and
+    ``moves``; ``mode_fit`` (P, P) (player l's log-likelihood under player i's own mode), ``top``
+    (P,) each player's penalised optimum Lₗ(m̂ₗ) − |m̂ₗ|²/2σ², and
     ``h_lik`` (P, d, d) and ``h_mean`` (P, d), natural parameters of each player's Laplace factor.
     """
 
@@ -50,10 +51,23 @@ class SplitMerge:
         mean, factor = group
         return mean + np.linalg.solve(factor.T, self.rng.standard_normal(len(mean)))
 
-    def _fits(self, players: np.ndarray, theta: np.ndarray) -> np.ndarray:
-        """Give (len(players), M) log-likelihoods of the listed players only under the rewards ``theta``."""
-        return np.stack([self.lik.player(int(q), theta)[0] for q in players]) if len(players) else \
-            np.zeros((0, len(theta)))
+    def _gain_reaches(self, log_u: float, base: float, players: np.ndarray, theta: np.ndarray,
+                      current: np.ndarray) -> bool:
+        """Tell whether base + Σₗ [Lₗ(θₗ) − currentₗ] exceeds ``log_u``, scoring the players one at a time.
+
+        Each player's fit is bounded above by its own penalised optimum, Lₗ(θ) ≤ Lₗ(m̂ₗ) −
+        |m̂ₗ|²/2σ² + |θ|²/2σ² (m̂ₗ its posterior mode; the penalised likelihood is concave), so
+        the scoring stops, with the same answer, once even the bounds of the players left
+        cannot reach ``log_u``: most proposals are rejected after a few players.
+        """
+        upper = self.top[players] + (theta * theta).sum(axis=1) / (2.0 * self.var) + 1.0 - current
+        total, left = base, upper.sum()
+        for n, q in enumerate(players):  # a loop over players: stop as soon as the answer is known
+            if total + left < log_u:
+                return False
+            left -= upper[n]
+            total += self.lik.player(int(q), theta[n])[0][0] - current[n]
+        return total > log_u
 
     def _split(self, i: int, j: int) -> None:
         """Propose to split i's cluster into i's side (a new cluster) and j's side, both rewards redrawn.
@@ -71,14 +85,13 @@ class SplitMerge:
         side_i, side_j = np.append(rest[u], i), np.append(rest[~u], j)
         gi, gj, gs = self._group(side_i), self._group(side_j), self._group(members)
         ti, tj = self._draw(gi), self._draw(gj)
-        fit = self._fits(members, np.stack([ti, tj]))
-        on_i = np.isin(members, side_i)
-        log_target = (np.log(self.alpha) + lgamma(len(side_i)) + lgamma(len(side_j)) - lgamma(len(members))
-                      + self.log_prior(ti) + self.log_prior(tj) - self.log_prior(self.theta[k])
-                      + fit[on_i, 0].sum() + fit[~on_i, 1].sum() - self.L[members, k].sum())
-        log_forward = (to_i[u].sum() + to_j[~u].sum() + self._log_group(gi, ti)
-                       + self._log_group(gj, tj))
-        if np.log(self.rng.random()) < log_target + self._log_group(gs, self.theta[k]) - log_forward:
+        base = (np.log(self.alpha) + lgamma(len(side_i)) + lgamma(len(side_j)) - lgamma(len(members))
+                + self.log_prior(ti) + self.log_prior(tj) - self.log_prior(self.theta[k])
+                + self._log_group(gs, self.theta[k])
+                - (to_i[u].sum() + to_j[~u].sum() + self._log_group(gi, ti) + self._log_group(gj, tj)))
+        players = np.concatenate([side_i, side_j])
+        theta = np.vstack([np.repeat(ti[None, :], len(side_i), axis=0), np.repeat(tj[None, :], len(side_j), axis=0)])
+        if self._gain_reaches(np.log(self.rng.random()), base, players, theta, self.L[players, k]):
             self.moves["splits_accepted"] += 1
             self._replace(k, tj)
             self._open(side_i, ti)
@@ -94,15 +107,15 @@ class SplitMerge:
         u = np.isin(rest, side_i)
         gi, gj, gs = self._group(side_i), self._group(side_j), self._group(members)
         ts = self._draw(gs)
-        fit = self._fits(members, ts[None, :])[:, 0]
-        log_target = (lgamma(len(members)) - np.log(self.alpha) - lgamma(len(side_i)) - lgamma(len(side_j))
-                      + self.log_prior(ts) - self.log_prior(self.theta[a]) - self.log_prior(self.theta[b])
-                      + fit.sum() - self.L[side_i, a].sum() - self.L[side_j, b].sum())
-        log_reverse = (to_i[u].sum() + to_j[~u].sum() + self._log_group(gi, self.theta[a])
-                       + self._log_group(gj, self.theta[b]))
-        if np.log(self.rng.random()) < log_target + log_reverse - self._log_group(gs, ts):
+        base = (lgamma(len(members)) - np.log(self.alpha) - lgamma(len(side_i)) - lgamma(len(side_j))
+                + self.log_prior(ts) - self.log_prior(self.theta[a]) - self.log_prior(self.theta[b])
+                + to_i[u].sum() + to_j[~u].sum() + self._log_group(gi, self.theta[a])
+                + self._log_group(gj, self.theta[b]) - self._log_group(gs, ts))
+        players = np.concatenate([side_i, side_j])
+        current = np.concatenate([self.L[side_i, a], self.L[side_j, b]])
+        if self._gain_reaches(np.log(self.rng.random()), base, players,
+                              np.repeat(ts[None, :], len(players), axis=0), current):
             self.moves["merges_accepted"] += 1
             self.c[side_i] = b
             self._replace(b, ts)
             self._remove(a)
-
