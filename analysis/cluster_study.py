@@ -222,6 +222,7 @@ def main(argv=None) -> int:
     sections = {"dpgmm": "\n".join(f"**{name}**\n\n" + table(rows) for name, rows in figures["dpgmm"].items())
                 if "dpgmm" in figures else missing,
                 **{key: table(figures[key]) if key in figures else missing for key in ("dpm", "moves", "shrink")},
+                "shrink_summary": shrink_summary(figures["shrink"]) if "shrink" in figures else "",
                 "sony": figures.get("sony", missing),
                 "speed": (speed(json.loads(args.bench.read_text())) if args.bench else
                           "Not measured in this run (pass --bench with the JSON of benchmarks/cluster.py).\n")}
@@ -301,6 +302,17 @@ def _shrink_rows(data, sweeps) -> list[dict]:
     return shrink
 
 
+def shrink_summary(rows: list[dict]) -> str:
+    """Say, from the shrinking-strokes rows, down to which size each method keeps the styles (ARI ≥ 0.9)."""
+    parts = []
+    for method in ("dpgmm", "dpm-irl", "em"):
+        kept = [r["target strokes"] for r in rows if r[f"{method} ARI"] >= 0.9 and r[f"{method} K"] == 3]
+        worst = min(rows, key=lambda r: r[f"{method} ARI"])
+        parts.append(f"{method} finds K = 3 with ARI ≥ 0.9 at {', '.join(map(str, kept)) or 'no size'} target strokes "
+                     f"(lowest ARI {worst[f'{method} ARI']:.2f}, at {worst['target strokes']})")
+    return "Measured: " + "; ".join(parts) + ".\n"
+
+
 def render(s: dict, sweeps: int) -> str:
     return f"""# Style clustering: measured figures
 
@@ -350,6 +362,7 @@ without the split-merge and birth–death moves (K of each chain):
 The 12-player scenario with each match's rallies subsampled (the shares 1, 1/2, 1/4, 1/8).
 
 {s["shrink"]}
+{s["shrink_summary"]}
 ## Sony Ace: seven humans and the robot
 
 As it comes out, not tuned. RE weights on Sony are currently unreliable (outcome weights with the

@@ -189,21 +189,20 @@ class _State(SplitMerge):
         """Run one sweep: MALA on the rewards, the players' labels, split-merge; give which rewards moved.
 
         The auxiliary rewards and birth proposals do not depend on the state, so they are
-        drawn first and scored in the same pass over the candidates as the accepted MALA rewards.
+        drawn first; the auxiliaries are scored in the same pass over the candidates as the
+        accepted MALA rewards, a birth's reward only when a bound cannot reject it outright.
         """
         p, d, m = self.lik.n_players, self.lik.d, int(self.s.n_auxiliary)
         aux = self.rng.normal(0.0, np.sqrt(self.var), (p, m, d))
         births = self.s.birth_death and p > 1
-        own = aux
         if births:
             z = self.rng.standard_normal((p, d, 1))
             star = self.modes + np.linalg.solve(np.swapaxes(self.chol, 1, 2), z)[..., 0]
-            own = np.concatenate([aux, star[:, None, :]], axis=1)
-        accepted, own_ll = self._rewards(step, own)
+        accepted, own_ll = self._rewards(step, aux)
         for i in self.rng.permutation(p):  # a loop over players: Gibbs updates are sequential
             self._gibbs(i, aux[i], own_ll[i, :m])
             if births:
-                self._birth_death(i, star[i], own_ll[i, m])
+                self._birth_death(i, star[i])
         for _ in range(int(self.s.split_merge) if p > 1 else 0):  # a loop over proposals: each one given the last
             i, j = self.rng.choice(p, 2, replace=False)
             if self.c[i] == self.c[j]:
@@ -234,14 +233,21 @@ class _State(SplitMerge):
             if singleton:
                 self._remove(a)
 
-    def _birth_death(self, i: int, star: np.ndarray, star_ll: float) -> None:
+    def _birth_death(self, i: int, star: np.ndarray) -> None:
+        """Propose a birth (i alone, reward ``star``) or, for a singleton, a death.
+
+        A birth's ratio is bounded above through Lᵢ(θ) ≤ Lᵢ(m̂ᵢ) − |m̂ᵢ|²/2σ² + |θ|²/2σ² (see
+        :meth:`_gain_reaches`), so Lᵢ(star) is computed only when the bound reaches the threshold.
+        """
         a, p = self.c[i], self.lik.n_players
         counts = np.bincount(self.c, minlength=self.k)
         if counts[a] > 1:
             self.moves["births_proposed"] += 1
-            log_r = (np.log(self.alpha) + self.log_prior(star) + star_ll - self.L[i, a] - np.log(p - 1)
-                     - self.log_q(i, star))
-            if np.log(self.rng.random()) < log_r:
+            log_r = np.log(self.alpha) + self.log_prior(star) - self.L[i, a] - np.log(p - 1) - self.log_q(i, star)
+            log_u = np.log(self.rng.random())
+            if log_r + self.top[i] + star @ star / (2.0 * self.var) + 1.0 < log_u:
+                return
+            if log_u < log_r + self.lik.player(i, star)[0][0]:
                 self.moves["births_accepted"] += 1
                 self._open(i, star)
         elif self.k > 1:
