@@ -145,6 +145,8 @@ def sony(data: Path, sweeps: int) -> str:
             f"{len(sets.names)} features available ({', '.join(sets.names)}).\n"]
     fits = {"dpgmm": DPGMMClustering(random_state=0).fit(sets, players).result_,
             "dpm-irl": DPMIRL(n_sweeps=sweeps, progress=False, random_state=0).fit(sets, players).result_,
+            "dpm-irl without split-merge": DPMIRL(n_sweeps=sweeps, split_merge=0, progress=False,
+                                                  random_state=0).fit(sets, players).result_,
             "em": EMIRL(random_state=0).fit(sets, players).result_}
     rows = []
     for name, result in fits.items():
@@ -338,7 +340,10 @@ k-means given K = 3 is the reference.
 
 Players of one style here share a style but not identical weights, so with enough shots the exact
 posterior can tell them apart and split a style. The coarsened likelihood (each player's likelihood
-to the power a/(a + n), Miller & Dunson 2019) bounds how much one player's shots can weigh.
+to the power a/(a + n), Miller & Dunson 2019) bounds how much one player's shots can weigh. On the
+simulator before set-ups paid, the exact posterior split styles (K = 4 to 6); on the current one it
+keeps the three styles in all three scenarios (rows below), while a = 30 merges two styles of
+`styles.toml`: the default a = 100 is kept, the coarsening now matters less than it did.
 
 Since the simulator makes set-ups pay (a stretched stroke loses its topspin, the receiver is off
 balance), the attackers and placers of `styles.toml` (about 110–130 non-serve shots each) are
