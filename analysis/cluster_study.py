@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from pingpong_irl.cluster import DPMIRL, EMIRL, DPGMMClustering, adjusted_rand_index, anid
+from pingpong_irl.cluster.dpgmm import player_vectors
 from pingpong_irl.irl import candidate_sets
 from pingpong_irl.sim import load_scenario, parse_scenario
 from pingpong_irl.studies.simulation_cache import cached_simulation
@@ -46,8 +47,11 @@ def scenarios() -> dict:
                                        "12 players, ~400 strokes": (4, 180, 5)}.items():
         data = style_scenario(per, rallies, seed=seed)
         made[name] = (parse_scenario(data, name=name), data["meta"]["style_groups"], ["opponent", "random"])
-    return {name: (cached_simulation(scenario, n_jobs=2)[0].strokes, groups, baseline)
-            for name, (scenario, groups, baseline) in made.items()}
+    out = {}
+    for name, (scenario, groups, baseline) in made.items():
+        result = cached_simulation(scenario, n_jobs=2)[0]
+        out[name] = (result.strokes, groups, baseline, result.truth["players"])
+    return out
 
 
 def scores(result, groups) -> dict:
@@ -238,9 +242,9 @@ def measure(args, figures: dict, save) -> dict:
     """Fill ``figures`` with what is not there yet (DP-GMM variants, DPM-IRL and EM, moves, shrinking strokes,
     Sony Ace), calling ``save`` after each part."""
     data = scenarios()
-    sets = {name: candidate_sets(s, list(g), 1, baseline=b, random_state=0) for name, (s, g, b) in data.items()}
+    sets = {name: candidate_sets(s, list(g), 1, baseline=b, random_state=0) for name, (s, g, b, _) in data.items()}
     if "dpgmm" not in figures:
-        figures["dpgmm"] = {name: dpgmm_variants(sets[name], g) for name, (_, g, _) in data.items()}
+        figures["dpgmm"] = {name: dpgmm_variants(sets[name], g) for name, (_, g, _, _) in data.items()}
         save()
     if "dpm" not in figures:
         figures["dpm"] = _dpm_rows(data, sets, args.sweeps)
@@ -259,7 +263,7 @@ def measure(args, figures: dict, save) -> dict:
 
 def _dpm_rows(data, sets, sweeps) -> list[dict]:
     rows = []
-    for name, (_, groups, _) in data.items():
+    for name, (_, groups, _, _) in data.items():
         for label, params in (("exact posterior", {"coarsening": None}), ("coarsening a = 30", {"coarsening": 30.0}),
                               ("coarsening a = 100 (default)", {})):
             rows.append({"scenario": name, "method": f"DPM-IRL, {label}",
@@ -287,19 +291,54 @@ def _move_rows(data, sets, sweeps) -> list[dict]:
     return moves
 
 
+STYLE_FEATURES = ("edge_side", "edge_end", "opp_distance", "opp_motion", "ball_speed", "angle_lateral",
+                  "angle_elevation", "elbow_distance", "smash")
+"""The features the styles differ in (cells and outcomes left out of the weight comparison)."""
+
+
+def _cosine(estimate: np.ndarray, truth: np.ndarray) -> float:
+    norm = np.linalg.norm(estimate) * np.linalg.norm(truth)
+    return float(estimate @ truth / norm) if norm > 0 else 0.0
+
+
+def weight_agreement(sets, players, truth: dict, result=None) -> float:
+    """Give the mean over players of the cosine between the estimated and the true weights per std, style features.
+
+    ``result`` None: each player's own fit (its posterior mode alone); else the reward of its cluster.
+    """
+    names = [n for n in sets.names if n in STYLE_FEATURES]
+    std = sets.scale.loc[names, "std"].to_numpy()
+    where = [list(sets.names).index(n) for n in names]
+    own = None if result is not None else player_vectors(sets, players, "weights", bootstrap=0)[0]
+    values = []
+    for n, player in enumerate(players):
+        true = np.array([truth[player]["weights"].get(f, 0.0) for f in names]) * std
+        if result is None:
+            estimate = own[n, where]
+        else:
+            table = result.weights.xs(result.labels[player], level="cluster")
+            estimate = table.loc[names, "per_std"].to_numpy()
+        values.append(_cosine(estimate, true))
+    return float(np.mean(values))
+
+
 def _shrink_rows(data, sweeps) -> list[dict]:
-    strokes, groups, baseline = data["12 players, ~400 strokes"]
+    strokes, groups, baseline, truth = data["12 players, ~400 strokes"]
     shrink = []
     for size in SIZES:
         part = subsample(strokes, size / SIZES[0], seed=size)
         shots = part[part["hitter"].isin(list(groups)) & (part["stroke_index"] > 0)]["hitter"].value_counts()
         part_sets = candidate_sets(part, list(groups), 1, baseline=baseline, random_state=0)
-        row = {"target strokes": size, "median shots per player": int(shots.median())}
+        row = {"target strokes": size, "median shots per player": int(shots.median()),
+               "own-fit cos": weight_agreement(part_sets, list(groups), truth)}
         for method, model in (("dpgmm", DPGMMClustering(random_state=0)),
                               ("dpm-irl", DPMIRL(n_sweeps=sweeps, progress=False, random_state=0)),
                               ("em", EMIRL(random_state=0))):
-            s = scores(model.fit(part_sets, list(groups)).result_, groups)
+            result = model.fit(part_sets, list(groups)).result_
+            s = scores(result, groups)
             row.update({f"{method} K": s["K"], f"{method} ARI": s["ARI"], f"{method} aNID": s["aNID"]})
+            if method != "em":
+                row[f"{method} cos"] = weight_agreement(part_sets, list(groups), truth, result)
         shrink.append(row)
     return shrink
 
@@ -364,7 +403,11 @@ without the split-merge and birth–death moves (K of each chain):
 {s["moves"]}
 ## As the strokes per player shrink
 
-The 12-player scenario with each match's rallies subsampled (the shares 1, 1/2, 1/4, 1/8).
+The 12-player scenario with each match's rallies subsampled (the shares 1, 1/2, 1/4, 1/8). The
+"cos" columns compare weights: the mean over players of the cosine between the estimated and the
+true weights per std over the style features ({", ".join(STYLE_FEATURES)}; cells and outcomes left
+out), for each player's own fit ("own-fit", what DP-GMM's weight representation clusters) and for
+the reward of the player's cluster (pooled over its members) under DP-GMM's and DPM-IRL's partitions.
 
 {s["shrink"]}
 {s["shrink_summary"]}
