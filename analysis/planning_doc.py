@@ -75,7 +75,8 @@ def oracle_rows(runs: dict[str, dict]) -> str:
                     continue
                 low, high = lead["ci95"]
                 needed = lead["shots_needed"] or "—"
-                lines.append(f"| {name} | {truth[-1]} | {entry['shots']} | H = {key[-1]} | "
+                label = f"{name.split('_')[0]}, seed {s['seed']}"
+                lines.append(f"| {label} | {truth[-1]} | {entry['shots']} | H = {key[-1]} | "
                              f"{lead['nats_per_shot']:+.3f} [{low:+.3f}, {high:+.3f}] | {needed} |")
     return "\n".join(lines)
 
@@ -120,6 +121,19 @@ def limits_rows(result: dict) -> str:
     return "\n".join(lines)
 
 
+def lead_rows(result: dict) -> str:
+    """Give, per true horizon and feature set, the held-out lead of H = 1 over the longest horizon (mean, range)."""
+    lines = ["| true H | feature set | lead of H = 1 over H = 3 [nats per shot]: mean (min … max over seeds) |",
+             "|---|---|---|"]
+    for truth in (1, 2, 3):
+        for name in ("full", "horizon_test"):
+            leads = [v["heldout_loglik"][name][0] - v["heldout_loglik"][name][-1] for v in result["verdicts"]
+                     if v["true_horizon"] == truth]
+            lines.append(f"| {truth} | {name} | {sum(leads) / len(leads):+.4f} ({min(leads):+.4f} … "
+                         f"{max(leads):+.4f}) |")
+    return "\n".join(lines)
+
+
 def twins_pick(result: dict, truth: int) -> str:
     """Give how often the horizon-test study picks ``truth`` for the twin that plays it."""
     own = [v for v in result["verdicts"] if v["true_horizon"] == truth]
@@ -146,16 +160,31 @@ def slots(results: Path) -> dict[str, str]:
     speed, study = load(results, "simulate.json"), load(results, "horizons.json")
     limit = load(results, "horizon_limits.json")
     out = {"planning_table": planning_rows(everything), "setup_table": setup_rows(runs),
-           "oracle_table": oracle_rows(runs)}
+           "oracle_table": oracle_rows({n: r for n, r in everything.items() if n.startswith("twins")} | runs)}
     replicates = [f"`python benchmarks/planning.py --rallies {r['rallies_per_horizon']} --seed {r['seed']} "
                   f"--scenarios {n.split('_')[0]}`" for n, r in everything.items() if n not in runs]
     out["replicates"] = (" Replicates on other seeds: " + ", ".join(replicates) + ".") if replicates else ""
+    again = [f"seed {r['seed']}: {interval(r['gain_per_100']['H3'])}, H = 2 {interval(r['gain_per_100']['H2'])}"
+             for n, r in everything.items() if n not in runs and n.startswith("twins")]
+    cells = [r["setup_share"][f"H{h}"] for r in everything.values() for h in (1, 2, 3)]
+    if cells and all("fast" in c for c in cells):
+        span = lambda values: f"{100 * min(values):.0f}–{100 * max(values):.0f} %"  # noqa: E731
+        riskier = sum(c["fast"]["error_rate"] > c["other_from_low"]["error_rate"] for c in cells)
+        out["fast_summary"] = (f"Tries for a winner straight away stay rare ({span([c['fast_share'] for c in cells])} "
+                               f"of a subject's shots). They win {span([c['fast']['winner_rate'] for c in cells])} of "
+                               f"the time and fail {span([c['fast']['error_rate'] for c in cells])}, against "
+                               f"{span([c['other_from_low']['winner_rate'] for c in cells])} and "
+                               f"{span([c['other_from_low']['error_rate'] for c in cells])} for the other shots from "
+                               f"low balls: riskier in {riskier} of {len(cells)} runs, each rate on a few dozen "
+                               f"shots. After a set-up the next shot wins about half the time.")
+    out["twins_replicates"] = f" (replicate {'; '.join(again)})" if again else ""
     if limit is not None:
         out["limits_table"] = limits_rows(limit)
         seeds = " ".join(limit["r2_of_next_shot_winner"])
         out["limits_command"] = f"python benchmarks/horizon_limits.py --seeds {seeds}"
     if "twins" in runs:
-        out["twins_speed_h3"] = str(runs["twins"]["strokes_per_cpu_s"]["H3"])
+        out["twins_speed_h3"] = " and ".join(str(r["strokes_per_cpu_s"]["H3"]) for n, r in everything.items()
+                                             if n.startswith("twins"))
     for name, s in runs.items():
         g3, g2 = s["gain_per_100"]["H3"], s["gain_per_100"]["H2"]
         lengths = [s["mean_rally_length"][f"H{h}"] for h in (1, 2, 3)]
@@ -181,6 +210,7 @@ def slots(results: Path) -> dict[str, str]:
         full = study["rates"]["full"]["overall"]
         out["horizon_table"] = horizon_rows(study)
         out["verdict_table"] = verdict_rows(study)
+        out["lead_table"] = lead_rows(study)
         out["truth_target"] = mark(min(test["truth_picked"], full["truth_picked"]) >= 0.8)
         out["wrong_target"] = mark(max(test["confident_wrong"], full["confident_wrong"]) <= 0.05)
         out["twin1_pick"], out["twin3_pick"] = twins_pick(study, 1), twins_pick(study, 3)
