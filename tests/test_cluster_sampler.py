@@ -141,3 +141,33 @@ def test_float32_products_stay_within_a_thousandth_of_a_nat_per_player():
     theta = rng.normal(size=(3, 6))
     exact = reference_log_likelihood(sets, sets.players, theta)
     assert np.abs(PlayerLikelihood(sets, dtype=np.float32).evaluate(theta) - exact).max() < 1e-3
+
+
+def test_one_player_likelihood_matches_the_matrix_and_its_gradient():
+    rng = np.random.default_rng(8)
+    sets, _ = synthetic_candidate_sets(rng.normal(size=(2, 4)), 2, 30, n_candidates=6, random_state=9)
+    lik = PlayerLikelihood(sets, coarsening=20.0)
+    theta = rng.normal(size=(3, 4))
+    value, grad = lik.evaluate(theta, gradient=True)
+    for i in range(lik.n_players):
+        one, one_grad = lik.player(i, theta, 2)
+        assert np.allclose(one, value[i]) and np.allclose(one_grad, grad[i, :2])
+
+
+def test_the_bound_of_each_players_penalised_optimum_holds_so_early_rejection_gives_the_full_answer():
+    from pingpong_irl.cluster.sampler import _State
+
+    rng = np.random.default_rng(10)
+    sets, _ = synthetic_candidate_sets(rng.normal(size=(2, 4)), 3, 40, n_candidates=6, random_state=11)
+    lik = PlayerLikelihood(sets, coarsening=100.0)
+    modes, chol = laplace_proposals(lik, 1.0)
+    state = _State(lik, SamplerSettings(), modes, chol, np.random.default_rng(0))
+    players = np.arange(lik.n_players)
+    for _ in range(40):
+        theta = modes[players] + rng.normal(0.0, rng.choice([0.1, 1.0]), (lik.n_players, 4))
+        fits = np.array([lik.player(i, theta[i])[0][0] for i in players])
+        penalised = fits - (theta * theta).sum(axis=1) / 2.0
+        assert (penalised <= state.top + 1e-6).all()  # no reward beats a player's own penalised optimum
+        current = state.L[players, state.c]
+        for log_u in rng.normal(0.0, 5.0, 3) + (fits - current).sum():
+            assert state._gain_reaches(log_u, 0.0, players, theta, current) == ((fits - current).sum() > log_u)
