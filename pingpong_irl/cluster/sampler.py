@@ -130,6 +130,11 @@ def _run(likelihood, modes, chol, settings, seed, progress, position) -> ChainTr
                       float(np.exp(log_step)), time.perf_counter() - started)
 
 
+FUSED_CLUSTERS = 6
+"""Most clusters for which a MALA step scores every cluster's proposal on every player in one pass
+(a second read of each player's candidates costs more than the fits to proposals then rejected)."""
+
+
 class _State(SplitMerge):
     """The chain's state and its moves.
 
@@ -288,9 +293,11 @@ class _State(SplitMerge):
     def _rewards(self, step: float, own: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Give one MALA step to every cluster reward; give which moved and the players' fits to ``own``.
 
-        The acceptance of cluster k's proposal needs only its members' fits, so the proposals
-        are scored on members first (with gradients); every other player's fit is computed
-        for the accepted rewards only, in the pass that scores its own rewards ``own`` (P, m, d).
+        The acceptance of cluster k's proposal needs only its members' fits (with gradients).
+        With few clusters (at most :data:`FUSED_CLUSTERS`), each player's block of candidates
+        is read once for its own cluster's proposal, the other clusters' proposals and its
+        rewards ``own`` (P, m, d), the fits to rejected proposals being dropped; with many, the
+        other players' fits are computed in a second pass for the accepted proposals only.
         """
         p, k = self.lik.n_players, self.k
         for i in np.flatnonzero(~self.fresh):  # a loop over players whose cluster or reward changed
@@ -301,12 +308,16 @@ class _State(SplitMerge):
         rows = np.arange(p)
         log_f = np.bincount(self.c, weights=self.L[rows, self.c], minlength=k) + self.log_prior(self.theta)
         grad = _cluster_sum(self.c, self.grad, k) - self.theta / self.var
-        member = {}
+        fused = k <= FUSED_CLUSTERS
+        member, m = {}, own.shape[1]
+        others = [np.flatnonzero(np.arange(k) != self.c[i]) for i in range(p)] if fused else None
 
         def target(proposal):
-            fits = [self.lik.player(i, proposal[self.c[i]], 1) for i in range(p)]  # a loop over players
+            fits = [self.lik.player(i, np.vstack([proposal[self.c[i]], proposal[others[i]], own[i]]) if fused
+                                    else proposal[self.c[i]], 1) for i in range(p)]  # a loop over players
             member["L"] = np.array([f[0][0] for f in fits])
             member["G"] = np.stack([f[1][0] for f in fits])
+            member["rest"] = [f[0][1:] for f in fits]
             return (np.bincount(self.c, weights=member["L"], minlength=k) + self.log_prior(proposal),
                     _cluster_sum(self.c, member["G"], k) - proposal / self.var)
 
@@ -315,12 +326,17 @@ class _State(SplitMerge):
         self.L[moved, self.c[moved]] = member["L"][moved]
         self.grad[moved] = member["G"][moved]
         own_ll = np.zeros(own.shape[:2])
-        m = own.shape[1]
         for i in range(p):  # a loop over players: accepted rewards of other clusters, then its own rewards
-            others = np.flatnonzero(accepted & (np.arange(k) != self.c[i]))
-            value = self.lik.player(i, np.vstack([self.theta[others], own[i]]))[0]
-            self.L[i, others] = value[:len(others)]
-            own_ll[i] = value[len(others):len(others) + m]
+            if fused:
+                rest = member["rest"][i]
+                hit = accepted[others[i]]
+                self.L[i, others[i][hit]] = rest[:k - 1][hit]
+                own_ll[i] = rest[k - 1:]
+                continue
+            moved_others = np.flatnonzero(accepted & (np.arange(k) != self.c[i]))
+            value = self.lik.player(i, np.vstack([self.theta[moved_others], own[i]]))[0]
+            self.L[i, moved_others] = value[:len(moved_others)]
+            own_ll[i] = value[len(moved_others):len(moved_others) + m]
         return accepted, own_ll
 
 
