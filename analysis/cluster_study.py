@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from pingpong_irl.cluster import DPMIRL, EMIRL, DPGMMClustering, adjusted_rand_index, anid
+from pingpong_irl.cluster.dpgmm import player_vectors
 from pingpong_irl.irl import candidate_sets
 from pingpong_irl.sim import load_scenario, parse_scenario
 from pingpong_irl.studies.simulation_cache import cached_simulation
@@ -46,8 +47,11 @@ def scenarios() -> dict:
                                        "12 players, ~400 strokes": (4, 180, 5)}.items():
         data = style_scenario(per, rallies, seed=seed)
         made[name] = (parse_scenario(data, name=name), data["meta"]["style_groups"], ["opponent", "random"])
-    return {name: (cached_simulation(scenario, n_jobs=2)[0].strokes, groups, baseline)
-            for name, (scenario, groups, baseline) in made.items()}
+    out = {}
+    for name, (scenario, groups, baseline) in made.items():
+        result = cached_simulation(scenario, n_jobs=2)[0]
+        out[name] = (result.strokes, groups, baseline, result.truth["players"])
+    return out
 
 
 def scores(result, groups) -> dict:
@@ -145,6 +149,8 @@ def sony(data: Path, sweeps: int) -> str:
             f"{len(sets.names)} features available ({', '.join(sets.names)}).\n"]
     fits = {"dpgmm": DPGMMClustering(random_state=0).fit(sets, players).result_,
             "dpm-irl": DPMIRL(n_sweeps=sweeps, progress=False, random_state=0).fit(sets, players).result_,
+            "dpm-irl without split-merge": DPMIRL(n_sweeps=sweeps, split_merge=0, progress=False,
+                                                  random_state=0).fit(sets, players).result_,
             "em": EMIRL(random_state=0).fit(sets, players).result_}
     rows = []
     for name, result in fits.items():
@@ -222,6 +228,7 @@ def main(argv=None) -> int:
     sections = {"dpgmm": "\n".join(f"**{name}**\n\n" + table(rows) for name, rows in figures["dpgmm"].items())
                 if "dpgmm" in figures else missing,
                 **{key: table(figures[key]) if key in figures else missing for key in ("dpm", "moves", "shrink")},
+                "shrink_summary": shrink_summary(figures["shrink"]) if "shrink" in figures else "",
                 "sony": figures.get("sony", missing),
                 "speed": (speed(json.loads(args.bench.read_text())) if args.bench else
                           "Not measured in this run (pass --bench with the JSON of benchmarks/cluster.py).\n")}
@@ -235,9 +242,9 @@ def measure(args, figures: dict, save) -> dict:
     """Fill ``figures`` with what is not there yet (DP-GMM variants, DPM-IRL and EM, moves, shrinking strokes,
     Sony Ace), calling ``save`` after each part."""
     data = scenarios()
-    sets = {name: candidate_sets(s, list(g), 1, baseline=b, random_state=0) for name, (s, g, b) in data.items()}
+    sets = {name: candidate_sets(s, list(g), 1, baseline=b, random_state=0) for name, (s, g, b, _) in data.items()}
     if "dpgmm" not in figures:
-        figures["dpgmm"] = {name: dpgmm_variants(sets[name], g) for name, (_, g, _) in data.items()}
+        figures["dpgmm"] = {name: dpgmm_variants(sets[name], g) for name, (_, g, _, _) in data.items()}
         save()
     if "dpm" not in figures:
         figures["dpm"] = _dpm_rows(data, sets, args.sweeps)
@@ -256,7 +263,7 @@ def measure(args, figures: dict, save) -> dict:
 
 def _dpm_rows(data, sets, sweeps) -> list[dict]:
     rows = []
-    for name, (_, groups, _) in data.items():
+    for name, (_, groups, _, _) in data.items():
         for label, params in (("exact posterior", {"coarsening": None}), ("coarsening a = 30", {"coarsening": 30.0}),
                               ("coarsening a = 100 (default)", {})):
             rows.append({"scenario": name, "method": f"DPM-IRL, {label}",
@@ -284,21 +291,67 @@ def _move_rows(data, sets, sweeps) -> list[dict]:
     return moves
 
 
+STYLE_FEATURES = ("edge_side", "edge_end", "opp_distance", "opp_motion", "ball_speed", "angle_lateral",
+                  "angle_elevation", "elbow_distance", "smash")
+"""The features the styles differ in (cells and outcomes left out of the weight comparison)."""
+
+
+def _cosine(estimate: np.ndarray, truth: np.ndarray) -> float:
+    norm = np.linalg.norm(estimate) * np.linalg.norm(truth)
+    return float(estimate @ truth / norm) if norm > 0 else 0.0
+
+
+def weight_agreement(sets, players, truth: dict, result=None) -> float:
+    """Give the mean over players of the cosine between the estimated and the true weights per std, style features.
+
+    ``result`` None: each player's own fit (its posterior mode alone); else the reward of its cluster.
+    """
+    names = [n for n in sets.names if n in STYLE_FEATURES]
+    std = sets.scale.loc[names, "std"].to_numpy()
+    where = [list(sets.names).index(n) for n in names]
+    own = None if result is not None else player_vectors(sets, players, "weights", bootstrap=0)[0]
+    values = []
+    for n, player in enumerate(players):
+        true = np.array([truth[player]["weights"].get(f, 0.0) for f in names]) * std
+        if result is None:
+            estimate = own[n, where]
+        else:
+            table = result.weights.xs(result.labels[player], level="cluster")
+            estimate = table.loc[names, "per_std"].to_numpy()
+        values.append(_cosine(estimate, true))
+    return float(np.mean(values))
+
+
 def _shrink_rows(data, sweeps) -> list[dict]:
-    strokes, groups, baseline = data["12 players, ~400 strokes"]
+    strokes, groups, baseline, truth = data["12 players, ~400 strokes"]
     shrink = []
     for size in SIZES:
         part = subsample(strokes, size / SIZES[0], seed=size)
         shots = part[part["hitter"].isin(list(groups)) & (part["stroke_index"] > 0)]["hitter"].value_counts()
         part_sets = candidate_sets(part, list(groups), 1, baseline=baseline, random_state=0)
-        row = {"target strokes": size, "median shots per player": int(shots.median())}
+        row = {"target strokes": size, "median shots per player": int(shots.median()),
+               "own-fit cos": weight_agreement(part_sets, list(groups), truth)}
         for method, model in (("dpgmm", DPGMMClustering(random_state=0)),
                               ("dpm-irl", DPMIRL(n_sweeps=sweeps, progress=False, random_state=0)),
                               ("em", EMIRL(random_state=0))):
-            s = scores(model.fit(part_sets, list(groups)).result_, groups)
+            result = model.fit(part_sets, list(groups)).result_
+            s = scores(result, groups)
             row.update({f"{method} K": s["K"], f"{method} ARI": s["ARI"], f"{method} aNID": s["aNID"]})
+            if method != "em":
+                row[f"{method} cos"] = weight_agreement(part_sets, list(groups), truth, result)
         shrink.append(row)
     return shrink
+
+
+def shrink_summary(rows: list[dict]) -> str:
+    """Say, from the shrinking-strokes rows, down to which size each method keeps the styles (ARI ≥ 0.9)."""
+    parts = []
+    for method in ("dpgmm", "dpm-irl", "em"):
+        kept = [r["target strokes"] for r in rows if r[f"{method} ARI"] >= 0.9 and r[f"{method} K"] == 3]
+        worst = min(rows, key=lambda r: r[f"{method} ARI"])
+        parts.append(f"{method} finds K = 3 with ARI ≥ 0.9 at {', '.join(map(str, kept)) or 'no size'} target strokes "
+                     f"(lowest ARI {worst[f'{method} ARI']:.2f}, at {worst['target strokes']})")
+    return "Measured: " + "; ".join(parts) + ".\n"
 
 
 def render(s: dict, sweeps: int) -> str:
@@ -326,7 +379,10 @@ k-means given K = 3 is the reference.
 
 Players of one style here share a style but not identical weights, so with enough shots the exact
 posterior can tell them apart and split a style. The coarsened likelihood (each player's likelihood
-to the power a/(a + n), Miller & Dunson 2019) bounds how much one player's shots can weigh.
+to the power a/(a + n), Miller & Dunson 2019) bounds how much one player's shots can weigh. On the
+simulator before set-ups paid, the exact posterior split styles (K = 4 to 6); on the current one it
+keeps the three styles in all three scenarios (rows below), while a = 30 merges two styles of
+`styles.toml`: the default a = 100 is kept, the coarsening now matters less than it did.
 
 Since the simulator makes set-ups pay (a stretched stroke loses its topspin, the receiver is off
 balance), the attackers and placers of `styles.toml` (about 110–130 non-serve shots each) are
@@ -347,9 +403,14 @@ without the split-merge and birth–death moves (K of each chain):
 {s["moves"]}
 ## As the strokes per player shrink
 
-The 12-player scenario with each match's rallies subsampled (the shares 1, 1/2, 1/4, 1/8).
+The 12-player scenario with each match's rallies subsampled (the shares 1, 1/2, 1/4, 1/8). The
+"cos" columns compare weights: the mean over players of the cosine between the estimated and the
+true weights per std over the style features ({", ".join(STYLE_FEATURES)}; cells and outcomes left
+out), for each player's own fit ("own-fit", what DP-GMM's weight representation clusters) and for
+the reward of the player's cluster (pooled over its members) under DP-GMM's and DPM-IRL's partitions.
 
 {s["shrink"]}
+{s["shrink_summary"]}
 ## Sony Ace: seven humans and the robot
 
 As it comes out, not tuned. RE weights on Sony are currently unreliable (outcome weights with the
