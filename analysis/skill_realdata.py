@@ -2,7 +2,7 @@
 
 Sony Ace (robot against humans): the professionals ``Pro 1`` and ``Pro 2`` against the
 elite amateurs ``Elite A``–``E``, leave one player out, with ``pingpong-irl classify`` at
-its defaults (RE, H = 1) and at MMS and H = 2 beside it; the robot is their common
+its defaults (MMS, H = 1) and at RE and H = 2 beside it; the robot is their common
 opponent and no label. Lyon (hand-annotated professional matches): each file's players are
 scored with ``--unknown`` by the model of every labelled Sony player, on the features
 both datasets supply (a feature one of them lacks cannot enter a reward the other is
@@ -32,7 +32,7 @@ BEGIN = "<!-- begin realdata (analysis/skill_realdata.py) -->"
 END = "<!-- end realdata (analysis/skill_realdata.py) -->"
 EXPERTS = ("Pro 1", "Pro 2")
 NOVICES = ("Elite A", "Elite B", "Elite C", "Elite D", "Elite E")
-SONY_SETTINGS = {"RE, H = 1 (defaults)": [], "MMS, H = 1": ["--method", "mms"], "RE, H = 2": ["--horizon", "2"]}
+SONY_SETTINGS = {"MMS, H = 1 (defaults)": [], "RE, H = 1": ["--method", "re"], "MMS, H = 2": ["--horizon", "2"]}
 LYON = {"Lebrun vs Ma Long, 2024 (enriched)": "ALEXIS-LEBRUN_vs_MA-LONG_annotation_enrichi2.csv",
         "Lebrun vs Jorgic (no tracking)": "ALEXIS-LEBRUN_vs_DARKO-JORGIC_annotation.csv",
         "Macao 2022 (zones)": "2022_macao_china_annotation_all.csv"}

@@ -35,7 +35,9 @@ REPO = Path(__file__).resolve().parents[1]
 CLASSIFIERS = ("irl", "statistics", "reward difference")
 TARGET = {"strokes": 200, "accuracy": 0.95}
 """The issue's target: IRL accuracy at 200 strokes per player."""
-BEGIN, END = "<!-- begin simulated (benchmarks/skill.py) -->", "<!-- end simulated -->"
+SIMULATED = ("<!-- begin simulated {method} H{horizon} (benchmarks/skill.py) -->",
+             "<!-- end simulated {method} H{horizon} -->")
+"""The markers of one setting's tables in docs/skill.md."""
 PAPER_BEGIN, PAPER_END = "<!-- begin paper (benchmarks/skill.py --paper) -->", "<!-- end paper -->"
 
 
@@ -195,13 +197,16 @@ def main() -> None:
     parser.add_argument("--alternatives", default="players")
     parser.add_argument("--resamples", type=int, default=500)
     parser.add_argument("--n-jobs", type=int, default=2)
-    parser.add_argument("--out", type=Path, default=REPO / "benchmarks" / "results" / "skill.json")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="JSON output (default benchmarks/results/skill_<method>_h<H>.json)")
     parser.add_argument("--doc", type=Path, default=REPO / "docs" / "skill.md")
     parser.add_argument("--paper", action="store_true",
                         help="only classify the built-in paper scenario's subjects, as the demo does")
     parser.add_argument("--add", action="store_true",
                         help="keep the runs already in --out (other settings or seeds) and add these")
     args = parser.parse_args()
+    if args.out is None:
+        args.out = REPO / "benchmarks" / "results" / f"skill_{args.method}_h{args.horizon}.json"
     if args.paper:
         paper(args)
         return
@@ -238,7 +243,8 @@ def write(args, settings: dict, rows: list[dict], begin: float) -> dict:
                "cpus": os.cpu_count(), "load_average": [round(v, 2) for v in os.getloadavg()]}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(payload, indent=2))
-    replace_block(args.doc, BEGIN, END, markdown(summary, rows, {**settings, "seeds": seeds}))
+    begin_mark, end_mark = (m.format(**settings) for m in SIMULATED)
+    replace_block(args.doc, begin_mark, end_mark, markdown(summary, rows, {**settings, "seeds": seeds}))
     return payload
 
 

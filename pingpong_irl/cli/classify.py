@@ -19,7 +19,7 @@ def add(commands) -> None:
     sub.add_argument("--experts", required=True, metavar="IDS", help="comma-separated expert player ids")
     sub.add_argument("--novices", required=True, metavar="IDS", help="comma-separated novice player ids")
     sub.add_argument("--unknown", metavar="IDS", help="comma-separated players to classify (never fitted on)")
-    sub.add_argument("--method", choices=("re", "mms", "mmg"), default="re", help="IRL method (default re)")
+    sub.add_argument("--method", choices=("re", "mms", "mmg"), default="mms", help="IRL method (default mms)")
     sub.add_argument("--horizon", type=positive_int, default=1, metavar="H", help="planning horizon (default 1)")
     sub.add_argument("--score", choices=("value", "ratio"), default="value",
                      help="held-out score: mean window value under the learned reward, or the log-likelihood ratio "

@@ -118,15 +118,16 @@ class SkillStudy:
         return "\n".join(lines)
 
 
-def classify_skill(strokes: pd.DataFrame, experts, novices, unknown=None, *, method: str = "re", horizon: int = 1,
+def classify_skill(strokes: pd.DataFrame, experts, novices, unknown=None, *, method: str = "mms", horizon: int = 1,
                    score: str = "value", alternatives: str = "players", features=None, random_state: int = 0,
                    resamples: int = RESAMPLES, reason_bootstrap: int = REASON_BOOTSTRAP, baselines: bool = True,
                    n_jobs=None, fit=None, progress=None) -> SkillStudy:
     """Run the skill study (see the module docstring); give the :class:`SkillStudy`.
 
-    ``alternatives`` defaults to 'players', the source study's setting (the experts' windows
-    against the novices'): on the simulated populations it reaches the accuracy target at a
-    twentieth of the cost of sampled alternatives (docs/skill.md).
+    The defaults (MMS, H = 1, the players' windows as alternatives: the source study's setting,
+    the experts' windows against the novices') are the setting that reaches 95 % accuracy on the
+    simulated populations at 200 strokes per player; RE falls short there (docs/skill.md), and
+    sampled alternatives cost about twenty times more per fit.
     ``fit`` (a callable ``(table, experts, novices)`` giving a fitted scorer) replaces the
     IRL fits, for instrumenting them in tests; ``progress`` wraps the list of held-out players.
     """
