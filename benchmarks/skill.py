@@ -161,8 +161,8 @@ def markdown(summary: list[dict], rows: list[dict], settings: dict) -> list[str]
                      f" | {e['irl_vs_statistics']} |")
     lines += ["", "Per run (95 % intervals resample players within each group; misclassified players named):", "",
               "| opponents | seed | strokes / player (fewest held) | IRL accuracy [95 %] | IRL AUC [95 %] | "
-              "statistics accuracy | reward difference accuracy | IRL misclassified | statistics misclassified | "
-              "wall s |", "|---|---|---|---|---|---|---|---|---|---|"]
+              "statistics accuracy | reward difference accuracy | IRL misclassified | statistics misclassified |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         irl = r["irl"]
         lines.append(f"| {r['opponents']} | {r['seed']} | {r['strokes_per_player']} ({r['strokes_held']['min']}) | "
@@ -170,7 +170,7 @@ def markdown(summary: list[dict], rows: list[dict], settings: dict) -> list[str]
                      f"{irl['auc']:.3f} [{irl['auc_ci'][0]:.2f}, {irl['auc_ci'][1]:.2f}] | "
                      f"{r['statistics']['accuracy']:.3f} | {r['reward difference']['accuracy']:.3f} | "
                      f"{', '.join(irl['misclassified']) or '—'} | "
-                     f"{', '.join(r['statistics']['misclassified']) or '—'} | {r['wall_s']} |")
+                     f"{', '.join(r['statistics']['misclassified']) or '—'} |")
     return lines
 
 
