@@ -47,6 +47,9 @@ _LAZY = {
                                      "load_palsim", "load_sony_ace", "load_tt3d")},
     **{name: ".sim" for name in ("PlayerProfile", "Scenario", "SimulationResult", "load_scenario",
                                  "parse_scenario", "simulate")},
+    "cluster_styles": ".cluster",
+    "compare_horizons": ".studies.horizons",
+    "classify_skill": ".studies.skill",
 }
 
 
@@ -77,6 +80,7 @@ __all__ = [
     "reward_cosine", "stroke_states",
     "half_turn", "to_hitter_frame",
     "PlayerProfile", "Scenario", "SimulationResult", "load_scenario", "parse_scenario", "simulate",
+    "compare_horizons", "classify_skill", "cluster_styles",
     "load", "LoadReport", "LoadResult", "load_sony_ace", "load_lyon", "load_tt3d", "load_palsim",
     "load_openttgames", "fetch_sony_ace", "fetch_lyon", "fetch_tt3d", "fetch_palsim", "fetch_openttgames",
 ]
