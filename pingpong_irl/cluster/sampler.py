@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from math import lgamma
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -47,6 +46,7 @@ from threadpoolctl import threadpool_limits
 from .crp import crp_log_prior, sample_alpha
 from .likelihood import PlayerLikelihood
 from .mala import adapt_log_step, mala_step
+from .split_merge import SplitMerge
 
 
 @dataclass(frozen=True)
@@ -130,7 +130,12 @@ def _run(likelihood, modes, chol, settings, seed, progress, position) -> ChainTr
                       float(np.exp(log_step)), time.perf_counter() - started)
 
 
-class _State:
+FUSED_CLUSTERS = 6
+"""Most clusters for which a MALA step scores every cluster's proposal on every player in one pass
+(a second read of each player's candidates costs more than the fits to proposals then rejected)."""
+
+
+class _State(SplitMerge):
     """The chain's state and its moves.
 
     ``L`` (P, K) caches every player's log-likelihood under every cluster reward; ``grad``
@@ -153,6 +158,7 @@ class _State:
         self.theta = modes.copy()
         self.L = likelihood.evaluate(self.theta)
         self.mode_fit = self.L.copy()  # L_l(mode of player i): the split moves' allocation
+        self.top = np.diagonal(self.mode_fit) - (modes * modes).sum(axis=1) / (2.0 * self.var)
         self.grad = np.zeros((p, likelihood.d))
         self.fresh = np.zeros(p, dtype=bool)
         self.moves = {"births_proposed": 0, "births_accepted": 0, "deaths_proposed": 0, "deaths_accepted": 0,
@@ -188,21 +194,20 @@ class _State:
         """Run one sweep: MALA on the rewards, the players' labels, split-merge; give which rewards moved.
 
         The auxiliary rewards and birth proposals do not depend on the state, so they are
-        drawn first and scored in the same pass over the candidates as the accepted MALA rewards.
+        drawn first; the auxiliaries are scored in the same pass over the candidates as the
+        accepted MALA rewards, a birth's reward only when a bound cannot reject it outright.
         """
         p, d, m = self.lik.n_players, self.lik.d, int(self.s.n_auxiliary)
         aux = self.rng.normal(0.0, np.sqrt(self.var), (p, m, d))
         births = self.s.birth_death and p > 1
-        own = aux
         if births:
             z = self.rng.standard_normal((p, d, 1))
             star = self.modes + np.linalg.solve(np.swapaxes(self.chol, 1, 2), z)[..., 0]
-            own = np.concatenate([aux, star[:, None, :]], axis=1)
-        accepted, own_ll = self._rewards(step, own)
+        accepted, own_ll = self._rewards(step, aux)
         for i in self.rng.permutation(p):  # a loop over players: Gibbs updates are sequential
             self._gibbs(i, aux[i], own_ll[i, :m])
             if births:
-                self._birth_death(i, star[i], own_ll[i, m])
+                self._birth_death(i, star[i])
         for _ in range(int(self.s.split_merge) if p > 1 else 0):  # a loop over proposals: each one given the last
             i, j = self.rng.choice(p, 2, replace=False)
             if self.c[i] == self.c[j]:
@@ -233,14 +238,21 @@ class _State:
             if singleton:
                 self._remove(a)
 
-    def _birth_death(self, i: int, star: np.ndarray, star_ll: float) -> None:
+    def _birth_death(self, i: int, star: np.ndarray) -> None:
+        """Propose a birth (i alone, reward ``star``) or, for a singleton, a death.
+
+        A birth's ratio is bounded above through Lᵢ(θ) ≤ Lᵢ(m̂ᵢ) − |m̂ᵢ|²/2σ² + |θ|²/2σ² (see
+        :meth:`_gain_reaches`), so Lᵢ(star) is computed only when the bound reaches the threshold.
+        """
         a, p = self.c[i], self.lik.n_players
         counts = np.bincount(self.c, minlength=self.k)
         if counts[a] > 1:
             self.moves["births_proposed"] += 1
-            log_r = (np.log(self.alpha) + self.log_prior(star) + star_ll - self.L[i, a] - np.log(p - 1)
-                     - self.log_q(i, star))
-            if np.log(self.rng.random()) < log_r:
+            log_r = np.log(self.alpha) + self.log_prior(star) - self.L[i, a] - np.log(p - 1) - self.log_q(i, star)
+            log_u = np.log(self.rng.random())
+            if log_r + self.top[i] + star @ star / (2.0 * self.var) + 1.0 < log_u:
+                return
+            if log_u < log_r + self.lik.player(i, star)[0][0]:
                 self.moves["births_accepted"] += 1
                 self._open(i, star)
         elif self.k > 1:
@@ -254,88 +266,6 @@ class _State:
                 self.moves["deaths_accepted"] += 1
                 self.c[i], self.fresh[i] = j, False
                 self._remove(a)
-
-    # --- split-merge -------------------------------------------------------------------
-
-    def _allocation(self, i: int, j: int, rest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Give, for the players ``rest``, the log probabilities of joining i's side and j's side in a split.
-
-        From how well each explains its shots by i's own mode against j's: fixed by the
-        data, so that a split's allocation probability is known when the reverse merge is scored.
-        """
-        diff = self.mode_fit[rest, i] - self.mode_fit[rest, j]
-        return -np.logaddexp(0.0, -diff), -np.logaddexp(0.0, diff)
-
-    def _group(self, members: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Give the mean and Cholesky factor of the precision of the product of the members' Laplace factors."""
-        precision = np.eye(self.lik.d) / self.var + self.h_lik[members].sum(axis=0)
-        factor = np.linalg.cholesky(precision)
-        return np.linalg.solve(precision, self.h_mean[members].sum(axis=0)), factor
-
-    def _log_group(self, group, theta: np.ndarray) -> float:
-        mean, factor = group
-        z = factor.T @ (theta - mean)
-        return float(-0.5 * len(theta) * np.log(2.0 * np.pi) + np.log(np.diagonal(factor)).sum() - 0.5 * z @ z)
-
-    def _draw(self, group) -> np.ndarray:
-        mean, factor = group
-        return mean + np.linalg.solve(factor.T, self.rng.standard_normal(len(mean)))
-
-    def _fits(self, players: np.ndarray, theta: np.ndarray) -> np.ndarray:
-        """Give (len(players), M) log-likelihoods of the listed players only under the rewards ``theta``."""
-        return np.stack([self.lik.player(int(q), theta)[0] for q in players]) if len(players) else \
-            np.zeros((0, len(theta)))
-
-    def _split(self, i: int, j: int) -> None:
-        """Propose to split i's cluster into i's side (a new cluster) and j's side, both rewards redrawn.
-
-        The others go to i's side with :meth:`_allocation`'s probabilities; each side's reward
-        is drawn from the product of its members' Laplace factors. The reverse move is the
-        merge of the same ordered pair, whose reward is drawn from the product over both sides.
-        """
-        self.moves["splits_proposed"] += 1
-        k = self.c[i]
-        members = np.flatnonzero(self.c == k)
-        rest = members[(members != i) & (members != j)]
-        to_i, to_j = self._allocation(i, j, rest)
-        u = np.log(self.rng.random(len(rest))) < to_i
-        side_i, side_j = np.append(rest[u], i), np.append(rest[~u], j)
-        gi, gj, gs = self._group(side_i), self._group(side_j), self._group(members)
-        ti, tj = self._draw(gi), self._draw(gj)
-        fit = self._fits(members, np.stack([ti, tj]))
-        on_i = np.isin(members, side_i)
-        log_target = (np.log(self.alpha) + lgamma(len(side_i)) + lgamma(len(side_j)) - lgamma(len(members))
-                      + self.log_prior(ti) + self.log_prior(tj) - self.log_prior(self.theta[k])
-                      + fit[on_i, 0].sum() + fit[~on_i, 1].sum() - self.L[members, k].sum())
-        log_forward = (to_i[u].sum() + to_j[~u].sum() + self._log_group(gi, ti)
-                       + self._log_group(gj, tj))
-        if np.log(self.rng.random()) < log_target + self._log_group(gs, self.theta[k]) - log_forward:
-            self.moves["splits_accepted"] += 1
-            self._replace(k, tj)
-            self._open(side_i, ti)
-
-    def _merge(self, i: int, j: int) -> None:
-        """Propose to merge i's cluster into j's with a reward redrawn; the reverse of :meth:`_split`."""
-        self.moves["merges_proposed"] += 1
-        a, b = self.c[i], self.c[j]
-        side_i, side_j = np.flatnonzero(self.c == a), np.flatnonzero(self.c == b)
-        members = np.sort(np.concatenate([side_i, side_j]))
-        rest = members[(members != i) & (members != j)]
-        to_i, to_j = self._allocation(i, j, rest)
-        u = np.isin(rest, side_i)
-        gi, gj, gs = self._group(side_i), self._group(side_j), self._group(members)
-        ts = self._draw(gs)
-        fit = self._fits(members, ts[None, :])[:, 0]
-        log_target = (lgamma(len(members)) - np.log(self.alpha) - lgamma(len(side_i)) - lgamma(len(side_j))
-                      + self.log_prior(ts) - self.log_prior(self.theta[a]) - self.log_prior(self.theta[b])
-                      + fit.sum() - self.L[side_i, a].sum() - self.L[side_j, b].sum())
-        log_reverse = (to_i[u].sum() + to_j[~u].sum() + self._log_group(gi, self.theta[a])
-                       + self._log_group(gj, self.theta[b]))
-        if np.log(self.rng.random()) < log_target + log_reverse - self._log_group(gs, ts):
-            self.moves["merges_accepted"] += 1
-            self.c[side_i] = b
-            self._replace(b, ts)
-            self._remove(a)
 
     # --- cluster bookkeeping -----------------------------------------------------------
 
@@ -363,9 +293,11 @@ class _State:
     def _rewards(self, step: float, own: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Give one MALA step to every cluster reward; give which moved and the players' fits to ``own``.
 
-        The acceptance of cluster k's proposal needs only its members' fits, so the proposals
-        are scored on members first (with gradients); every other player's fit is computed
-        for the accepted rewards only, in the pass that scores its own rewards ``own`` (P, m, d).
+        The acceptance of cluster k's proposal needs only its members' fits (with gradients).
+        With few clusters (at most :data:`FUSED_CLUSTERS`), each player's block of candidates
+        is read once for its own cluster's proposal, the other clusters' proposals and its
+        rewards ``own`` (P, m, d), the fits to rejected proposals being dropped; with many, the
+        other players' fits are computed in a second pass for the accepted proposals only.
         """
         p, k = self.lik.n_players, self.k
         for i in np.flatnonzero(~self.fresh):  # a loop over players whose cluster or reward changed
@@ -376,12 +308,16 @@ class _State:
         rows = np.arange(p)
         log_f = np.bincount(self.c, weights=self.L[rows, self.c], minlength=k) + self.log_prior(self.theta)
         grad = _cluster_sum(self.c, self.grad, k) - self.theta / self.var
-        member = {}
+        fused = k <= FUSED_CLUSTERS
+        member, m = {}, own.shape[1]
+        others = [np.flatnonzero(np.arange(k) != self.c[i]) for i in range(p)] if fused else None
 
         def target(proposal):
-            fits = [self.lik.player(i, proposal[self.c[i]], 1) for i in range(p)]  # a loop over players
+            fits = [self.lik.player(i, np.vstack([proposal[self.c[i]], proposal[others[i]], own[i]]) if fused
+                                    else proposal[self.c[i]], 1) for i in range(p)]  # a loop over players
             member["L"] = np.array([f[0][0] for f in fits])
             member["G"] = np.stack([f[1][0] for f in fits])
+            member["rest"] = [f[0][1:] for f in fits]
             return (np.bincount(self.c, weights=member["L"], minlength=k) + self.log_prior(proposal),
                     _cluster_sum(self.c, member["G"], k) - proposal / self.var)
 
@@ -390,12 +326,17 @@ class _State:
         self.L[moved, self.c[moved]] = member["L"][moved]
         self.grad[moved] = member["G"][moved]
         own_ll = np.zeros(own.shape[:2])
-        m = own.shape[1]
         for i in range(p):  # a loop over players: accepted rewards of other clusters, then its own rewards
-            others = np.flatnonzero(accepted & (np.arange(k) != self.c[i]))
-            value = self.lik.player(i, np.vstack([self.theta[others], own[i]]))[0]
-            self.L[i, others] = value[:len(others)]
-            own_ll[i] = value[len(others):len(others) + m]
+            if fused:
+                rest = member["rest"][i]
+                hit = accepted[others[i]]
+                self.L[i, others[i][hit]] = rest[:k - 1][hit]
+                own_ll[i] = rest[k - 1:]
+                continue
+            moved_others = np.flatnonzero(accepted & (np.arange(k) != self.c[i]))
+            value = self.lik.player(i, np.vstack([self.theta[moved_others], own[i]]))[0]
+            self.L[i, moved_others] = value[:len(moved_others)]
+            own_ll[i] = value[len(moved_others):len(moved_others) + m]
         return accepted, own_ll
 
 
