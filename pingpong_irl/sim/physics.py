@@ -45,6 +45,11 @@ After the contact the ball is placed where a bounce at the touch would have put 
 (pymunk's own push-out of overlaps is off, as it would move the ball again over the next
 step).
 
+The step loop calls chipmunk's ``cpSpaceStep``, ``cpBodyGetPosition`` and ``cpBodySetVelocity``
+through pymunk's own cffi library instead of ``Space.step`` and the body's properties: the
+same C calls on the same values, without pymunk's per-step Python bookkeeping (locking for
+callbacks that add or remove objects, which these never do), which cost a quarter of a step.
+
 Each thread keeps an idle space per settings and resets it after every flight (the ball's
 shape is taken out and put back, which drops every arbiter and cached impulse): about 5 µs
 instead of 60–100 µs for a fresh space with its callbacks. A flight depends only on its
@@ -62,11 +67,18 @@ from dataclasses import dataclass
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk import ffi as _ffi
+from pymunk._chipmunk import lib as _cp  # the C engine pymunk wraps (see "Stepping" above)
 
+from ..ballistics import DRAG_FACTOR, MAGNUS_FACTOR
 from ..errors import ScenarioError
-from .air import acceleration_bound, advance
+from ..table import GRAVITY
+from .air import advance
 from .contacts import FlightState, build_space, overlaps, settle, time_to_contact
 from .state import BallState, PhysicsSettings
+
+_sqrt = math.sqrt
+_cp_set_velocity = _cp.cpBodySetVelocity
 
 __all__ = ["BallState", "Contact", "Flight", "PhysicsSettings", "fly", "build_space"]
 
@@ -137,17 +149,18 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
     if start.z <= s.floor_z:
         raise ScenarioError(f"fly() start ball height z = {start.z} m is at or below the floor; "
                             f"expected > {s.floor_z}.")
-    space, body = _space(settings)
+    space, body, hook = _space(settings)
     body.flight = s
     body.position = (start.x, start.z)
     body.angular_velocity = -start.wy
     if s.track is not None:
         s.track.append((start.t, start.x, start.y, start.z))
     _launch(s, body, start.x, start.y, start.z, start.vx, start.vy, start.vz)
-    step = space.step
+    step, handle = _cp.cpSpaceStep, space._space
     try:
+        space._locked = True  # as pymunk's Space.step does around each engine step
         while s.reason is None:
-            step(s.dt)
+            step(handle, s.dt)
             if s.pending:
                 x, y, z, vx, vy, vz = settle(s, body)
                 if s.t >= s.t_max:
@@ -157,7 +170,8 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
                 else:
                     _launch(s, body, x, y, z, vx, vy, vz)
     finally:
-        _release(settings, space, body)
+        space._locked = False
+        _release(settings, space, body, hook)
     return Flight(contacts=tuple(Contact(kind, t, x, y, z, BallState(t, x, y, z, *after))
                                  for kind, t, x, y, z, after in s.contacts),
                   end=BallState(*s.end), reason=s.reason,
@@ -169,14 +183,28 @@ _spare = threading.local()
 atexit.register(lambda: vars(_spare).clear())  # free them while pymunk's callbacks still exist
 
 
-def _space(settings: PhysicsSettings) -> tuple[pymunk.Space, pymunk.Body]:
-    """Give a clean engine space for ``settings``: this thread's idle one, or a new one."""
+def _space(settings: PhysicsSettings) -> tuple[pymunk.Space, pymunk.Body, object]:
+    """Give a clean engine space for ``settings``: this thread's idle one, or a new one.
+
+    The third value is the C velocity callback the ball's body steps with: :func:`_air_step`
+    bound to that body, called by chipmunk directly (pymunk's own dispatch, which looks the
+    body up and wraps gravity in a new vector at every step, costs a tenth of a step).
+    """
     spare = getattr(_spare, "spaces", None)
     found = spare.pop(settings, None) if spare else None  # taken out: a flight never shares its space
-    return found if found is not None else build_space(settings, velocity_func=_air_step)
+    if found is not None:
+        return found
+    space, body = build_space(settings, velocity_func=_air_step)
+
+    def step(_body, _gravity, _damping, dt, body=body):
+        _air_step(body, None, 0.0, dt)
+
+    hook = _ffi.callback("cpBodyVelocityFunc", step)
+    _cp.cpBodySetVelocityUpdateFunc(body._body, hook)
+    return space, body, hook
 
 
-def _release(settings: PhysicsSettings, space: pymunk.Space, body: pymunk.Body) -> None:
+def _release(settings: PhysicsSettings, space: pymunk.Space, body: pymunk.Body, hook: object) -> None:
     """Reset a space after a flight (no arbiter, angle or state survives) and keep it for the next."""
     for shape in list(body.shapes):  # removing the ball's shape drops its arbiters and cached impulses
         space.remove(shape)
@@ -188,7 +216,7 @@ def _release(settings: PhysicsSettings, space: pymunk.Space, body: pymunk.Body) 
         spare = _spare.spaces = {}
     if len(spare) >= 8:
         spare.pop(next(iter(spare)))
-    spare[settings] = (space, body)
+    spare[settings] = (space, body, hook)
 
 
 # --- the step ------------------------------------------------------------------------------
@@ -205,7 +233,8 @@ def _air_step(body: pymunk.Body, gravity: pymunk.Vec2d, damping: float, dt: floa
     s.steps += 1
     if s.pending:  # a contact began in this step; fly() settles it after the step
         return
-    x, z = body.position
+    position = _cp.cpBodyGetPosition(body._body)
+    x, z = position.x, position.y
     y = s.y + s.cy * dt
     s.y = y
     cx, cz = s.cx, s.cz
@@ -226,27 +255,27 @@ def _air_step(body: pymunk.Body, gravity: pymunk.Vec2d, damping: float, dt: floa
 
 def _launch(s: FlightState, body: pymunk.Body, x: float, y: float, z: float, vx: float, vy: float,
             vz: float) -> None:
-    """Set up the next step from the ball's position and true velocity now."""
-    h = _step_size(s, x, y, z, vx, vy, vz)
-    s.ux, s.uy, s.uz, cx, s.cy, cz = advance(vx, vy, vz, s.wx, s.wy, s.wz, h)
-    body.velocity = (cx, cz)
-    s.cx, s.cz = cx, cz
-    s.dt = h
+    """Set up the next step from the ball's position and true velocity now: its size and its chord.
 
-
-def _step_size(s: FlightState, x: float, y: float, z: float, vx: float, vy: float, vz: float) -> float:
-    """Give the next step [s]: coarse in open air, the time to a possible touch near it, fine within reach."""
-    plane = math.sqrt(vx * vx + vz * vz)
-    speed = math.sqrt(plane * plane + vy * vy)
+    The step is coarse in open air, the time to a possible touch near it, and fine within
+    reach; the bound on the air acceleration is :func:`.air.acceleration_bound`'s, written
+    out here (with the step size) because this runs at every step.
+    """
+    plane = _sqrt(vx * vx + vz * vz)
+    speed = _sqrt(plane * plane + vy * vy)
     wx, wy, wz = s.wx, s.wy, s.wz
-    slack = acceleration_bound(speed, math.sqrt(wx * wx + wy * wy + wz * wz)) * s.coarse
+    spin = _sqrt(wx * wx + wy * wy + wz * wz)
+    coarse = s.coarse
+    slack = 1.1 * (GRAVITY + DRAG_FACTOR * speed * speed + MAGNUS_FACTOR * spin * speed) * coarse
     fine = s.fine
     if (plane + slack) * fine > s.max_travel:
         fine = s.max_travel / (plane + slack)
     reach = time_to_contact(s, x, y, z, vx, vy, vz, slack)
-    if reach <= fine:
-        return fine
-    return reach if reach < s.coarse else s.coarse
+    h = fine if reach <= fine else reach if reach < coarse else coarse
+    s.ux, s.uy, s.uz, cx, s.cy, cz = advance(vx, vy, vz, wx, wy, wz, h)
+    _cp_set_velocity(body._body, (cx, cz))
+    s.cx, s.cz = cx, cz
+    s.dt = h
 
 
 def _finish(s: FlightState, reason: str, back: float, t: float, x: float, y: float, z: float,

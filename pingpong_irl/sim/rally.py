@@ -14,15 +14,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..ballistics import launch
 from ..features import DEFAULT_ELBOW_OFFSET
 from ..table import HALF_LENGTH
-from .footwork import OFF_BALANCE, receive, recover
-from .meeting import hitting_point, meeting_after_bounce
+from .deciding import Aim, Decision, Line, Reach, answer
+from .footwork import OFF_BALANCE, recover
+from .meeting import meeting_after_bounce
 from .physics import BallState, Flight, PhysicsSettings, fly
-from .planning import Choice, Situation, choose_shot, error_std, stroke_topspin
+from .planning import Choice, Situation, error_std, sample_targets, stroke_topspin
 from .profiles import PlayerProfile
-from .serves import choose_serve
+from .serves import serve_candidates, serve_first_bounce
 
 
 @dataclass
@@ -72,7 +72,25 @@ class RallyResult:
 def play_rally(server: PlayerProfile, receiver: PlayerProfile, server_end: float, rng: np.random.Generator,
                *, start_time: float, n_candidates: int, n_lookahead: tuple[int, ...], max_strokes: int,
                physics: PhysicsSettings, record: bool = False) -> RallyResult:
-    """Play one rally from the serve to its end and give its strokes."""
+    """Play one rally from the serve to its end and give its strokes (its decisions taken one by one)."""
+    game = rally_game(server, receiver, server_end, rng, start_time=start_time, n_candidates=n_candidates,
+                      max_strokes=max_strokes, physics=physics, record=record)
+    try:
+        decision = next(game)
+        while True:
+            decision = game.send(answer([decision], n_lookahead)[0])
+    except StopIteration as stop:
+        return stop.value
+
+
+def rally_game(server: PlayerProfile, receiver: PlayerProfile, server_end: float, rng: np.random.Generator,
+               *, start_time: float, n_candidates: int, max_strokes: int, physics: PhysicsSettings,
+               record: bool = False):
+    """Play one rally as a generator: it yields a :class:`Decision` per shot and is sent the chosen
+    :class:`Choice`, yields the :class:`Aim` of the executed shot and is sent its launch, yields the
+    receiver's planned meeting :class:`Line` and is sent its x, yields the receiver's :class:`Reach`
+    of the flown ball and is sent its reception, and returns
+    the :class:`RallyResult`; many rallies can so be decided together (:mod:`.deciding`)."""
     hitter = Player(server, server_end, 0.0, 0.0, start_time)
     other = Player(receiver, -server_end, -server_end * receiver.home_y, 0.0, start_time)
     rows: list[dict] = []
@@ -84,18 +102,22 @@ def play_rally(server: PlayerProfile, receiver: PlayerProfile, server_end: float
         other.advance(t)
         side = hitter.side
         if index == 0:
-            choice, first = choose_serve(hitter.profile, other.profile, side * other.y, rng, n_candidates,
-                                         n_lookahead)
+            situation, shots, firsts = serve_candidates(hitter.profile, side * other.y, rng, n_candidates)
+            choice = yield Decision(situation, hitter.profile, other.profile, rng, shots=shots)
+            first = serve_first_bounce(firsts, choice.index)
             hit = choice.situation
             hitter.y = side * float(hit.hit_y)
         else:
             hit = Situation(*(np.asarray(v, dtype=float) for v in (
                 side * ball.x, side * ball.y, ball.z, comfort, side * other.y, side * other.vy,
                 max(other.steady - t, 0.0))))
-            choice = choose_shot(hit, hitter.profile, other.profile, rng, n_candidates, n_lookahead)
+            scalar = Situation(*(np.asarray(getattr(hit, f), dtype=float).reshape(()) for f in
+                                 Situation.__dataclass_fields__))
+            targets = sample_targets(rng, hitter.profile, (n_candidates,), scalar.comfort)
+            choice = yield Decision(scalar, hitter.profile, other.profile, rng, targets=targets)
             first = None
-        start = _execute(choice, first, hitter.profile, t, side, rng)
-        line_x = _meeting_line(choice, other.profile)
+        start = yield from _execute(choice, first, hitter.profile, t, side, rng)
+        line_x = yield _meeting_line(choice, other.profile)
         last_allowed = index == max_strokes - 1
         meet = _meeting_rule(side, other.profile)
         flight = fly(start, stop_x=None if last_allowed else side * line_x, settings=physics, record=record,
@@ -111,7 +133,7 @@ def play_rally(server: PlayerProfile, receiver: PlayerProfile, server_end: float
             rows.append(row)
             break
         row.update(bounce_x=bounce.x, bounce_y=bounce.y, t_bounce=bounce.t)
-        met = _meet(flight, other, start, side) if flight.reason == "hit_line" else None
+        met = (yield from _meet(flight, other, start, side)) if flight.reason == "hit_line" else None
         if met is None or last_allowed:
             row.update(outcome="winner")
             rows.append(row)
@@ -132,8 +154,12 @@ def play_rally(server: PlayerProfile, receiver: PlayerProfile, server_end: float
 
 
 def _execute(choice: Choice, first: tuple[float, float] | None, player: PlayerProfile, t: float, side: float,
-             rng: np.random.Generator) -> BallState:
-    """Give the ball just after the hit: the chosen shot with the player's execution noise."""
+             rng: np.random.Generator):
+    """Give the ball just after the hit: the chosen shot with the player's execution noise.
+
+    A generator step of the rally: it yields the :class:`Aim` whose launch it needs and is
+    sent that launch (the launches of many rallies are computed together).
+    """
     shots, k, hit = choice.shots, choice.index, choice.situation
     speed = float(shots.speed[k])
     sigma = float(error_std(player, speed, hit.comfort, hit.hit_z))
@@ -144,7 +170,7 @@ def _execute(choice: Choice, first: tuple[float, float] | None, player: PlayerPr
     topspin = float(shots.topspin[k]) if first is not None else float(stroke_topspin(player, actual_speed,
                                                                                      hit.comfort))
     position = np.array([hit.hit_x, hit.hit_y, hit.hit_z], dtype=float)
-    shot = launch(position, aim, actual_speed, topspin)
+    shot = yield Aim(position, aim, actual_speed, topspin)
     if shot.feasible:
         velocity, spin = shot.velocity, shot.spin
     elif not np.isfinite(shots.velocity[k]).all():  # nothing was playable: a flat swing at the aim
@@ -176,13 +202,12 @@ def _meeting_rule(side: float, receiver: PlayerProfile):
     return line
 
 
-def _meeting_line(choice: Choice, receiver: PlayerProfile) -> float:
-    """Give x (hitter's frame) of the line where the receiver means to meet the planned ball."""
+def _meeting_line(choice: Choice, receiver: PlayerProfile) -> Line:
+    """Give the request for x (hitter's frame) of the line where the receiver means to meet the planned ball."""
     shots, k, hit = choice.shots, choice.index, choice.situation
     heading = np.arctan2(shots.target_y[k] - hit.hit_y, shots.target_x[k] - hit.hit_x)
-    ball = hitting_point(shots.target_x[k], shots.target_y[k], heading, shots.landing_velocity[k], shots.spin[k],
-                         receiver.depth)
-    return float(ball.x)
+    return Line(shots.target_x[k], shots.target_y[k], heading, shots.landing_velocity[k], shots.spin[k],
+                receiver.depth)
 
 
 def _tilt(velocity: np.ndarray, angle: float) -> np.ndarray:
@@ -208,7 +233,10 @@ def _legal_bounce(flight: Flight, side: float, serve: bool):
 
 
 def _meet(flight: Flight, receiver: Player, start: BallState, side: float):
-    """Give the receiver's reception of a ball at its hitting line, or None when out of reach."""
+    """Give the receiver's reception of a ball at its hitting line, or None when out of reach.
+
+    A generator step of the rally: it yields the :class:`Reach` it needs and is sent the reception.
+    """
     second = [c for c in flight.contacts if c.kind == "table" and side * c.x > 0][1:]
     if second:  # bounced twice before the receiver's line
         return None
@@ -216,9 +244,9 @@ def _meet(flight: Flight, receiver: Player, start: BallState, side: float):
     p = receiver.profile
     speed = float(np.sqrt(end.vx**2 + end.vy**2 + end.vz**2))
     off_balance = max(receiver.steady - start.t, 0.0)  # a receiver still off balance reacts late
-    met = receive(end.y, end.t - start.t, receiver.y, receiver.vy, abs(end.y - receiver.elbow), speed,
-                  HALF_LENGTH + p.depth - side * end.x, reaction_time=p.reaction_time + off_balance,
-                  acceleration=p.max_lateral_acceleration, top_speed=p.max_lateral_speed, reach=p.reach)
+    met = yield Reach(end.y, end.t - start.t, receiver.y, receiver.vy, abs(end.y - receiver.elbow), speed,
+                      HALF_LENGTH + p.depth - side * end.x, p.reaction_time + off_balance,
+                      p.max_lateral_acceleration, p.max_lateral_speed, p.reach)
     return met if float(met.margin) >= 0.0 else None
 
 

@@ -17,16 +17,19 @@ from joblib import delayed
 
 from .._version import __version__
 from ..features import FEATURE_NAMES
-from ..parallel import runner
+from ..parallel import active_cluster, runner
 from ..strokes import validate_strokes
+from .deciding import play_together
 from .physics import PhysicsSettings
-from .rally import play_rally
+from .rally import rally_game
 from .scenario import Scenario
 
 RALLY_GAP = 30.0
 """Seconds between the starts of consecutive rallies on a match clock."""
-CHUNK = 20
-"""Rallies per parallel task."""
+CHUNK = 50
+"""Rallies per parallel task, played side by side (their shots are decided together)."""
+SERIAL_CHUNK = 200
+"""Rallies a single process plays side by side: larger groups of decisions, less numpy per shot."""
 
 
 @dataclass(frozen=True)
@@ -81,8 +84,9 @@ def simulate(scenario: Scenario, *, seed: int | None = None, n_jobs: int = 1, tr
     (the output does not depend on it); ``tracks`` records the ball at every physics step.
     """
     scenario = scenario.with_seed(seed)
-    tasks = [(m, start, min(start + CHUNK, match.rallies))
-             for m, match in enumerate(scenario.matches) for start in range(0, match.rallies, CHUNK)]
+    size = SERIAL_CHUNK if n_jobs == 1 and active_cluster() is None else CHUNK  # the output does not depend on it
+    tasks = [(m, start, min(start + size, match.rallies))
+             for m, match in enumerate(scenario.matches) for start in range(0, match.rallies, size)]
     results = runner(n_jobs, return_as="generator")(delayed(_play_chunk)(scenario, m, first, last, tracks)
                                                     for m, first, last in tasks)
     if progress:
@@ -121,23 +125,25 @@ def ground_truth(scenario: Scenario) -> dict[str, Any]:
 
 def _play_chunk(scenario: Scenario, match_index: int, first: int, last: int, record: bool
                 ) -> tuple[list[dict], list[pd.DataFrame]]:
-    """Play rallies first … last−1 of one match (a parallel task)."""
+    """Play rallies first … last−1 of one match (a parallel task), side by side, their shots decided together."""
     match = scenario.matches[match_index]
     settings = scenario.settings
     physics = PhysicsSettings(dt=settings.dt)
     a, b = (scenario.players[pid] for pid in match.players)
     match_id = f"m{match_index:02d}_{a.id}_vs_{b.id}"
-    rows: list[dict] = []
-    tracks: list[pd.DataFrame] = []
+    games = []
     for rally in range(first, last):
         rng = np.random.default_rng(np.random.SeedSequence([settings.seed, match_index, rally]))
         a_end = -1.0 if (rally // 10) % 2 == 0 else 1.0
         a_serves = (rally // 2) % 2 == 0
         server, receiver = (a, b) if a_serves else (b, a)
         server_end = a_end if a_serves else -a_end
-        result = play_rally(server, receiver, server_end, rng, start_time=rally * RALLY_GAP,
-                            n_candidates=settings.n_candidates, n_lookahead=settings.n_lookahead,
-                            max_strokes=settings.max_strokes, physics=physics, record=record)
+        games.append(rally_game(server, receiver, server_end, rng, start_time=rally * RALLY_GAP,
+                                n_candidates=settings.n_candidates, max_strokes=settings.max_strokes,
+                                physics=physics, record=record))
+    rows: list[dict] = []
+    tracks: list[pd.DataFrame] = []
+    for rally, result in zip(range(first, last), play_together(games, settings.n_lookahead), strict=True):
         rally_id = f"r{rally:05d}"
         for row in result.rows:
             rows.append({"match_id": match_id, "rally_id": rally_id, **row})
