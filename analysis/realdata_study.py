@@ -26,7 +26,7 @@ SONY_ELITES = ["Elite A", "Elite B", "Elite C", "Elite D", "Elite E"]
 LYON = {"Lebrun vs Ma Long (Singapore Smash 2024, enriched annotations)":
         "lyon/ALEXIS-LEBRUN_vs_MA-LONG_annotation_enrichi2.csv",
         "Macao 2022 (zones and tracked distances)": "lyon/2022_macao_china_annotation_all.csv"}
-KEEP = ("weights.png", "cells.png", "weights_experts.png", "availability.png")
+KEEP = ("weights.png", "weights_1.png", "weights_2.png", "cells.png", "weights_experts.png", "availability.png")
 
 
 def study(label: str, key: str, strokes, report_of, lines: list[str]) -> None:
