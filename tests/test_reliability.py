@@ -53,7 +53,7 @@ def _run(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
 def _interrupt(args: list[str], cwd: Path, sig: int, after_s: float) -> None:
     """Start the command, let it work for ``after_s`` seconds, then send ``sig``; it must still have been running."""
     process = subprocess.Popen(_cli(*args), cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                               text=True)
+                               text=True, preexec_fn=_default_ctrl_c)
     deadline = time.monotonic() + after_s
     while time.monotonic() < deadline and process.poll() is None:
         time.sleep(0.05)
@@ -63,6 +63,11 @@ def _interrupt(args: list[str], cwd: Path, sig: int, after_s: float) -> None:
     assert process.returncode != 0
     if sig == signal.SIGINT:  # Ctrl-C: one line, no traceback
         assert "Traceback" not in err and err.count("\n") <= 1, err
+
+
+def _default_ctrl_c() -> None:
+    """Give the command Ctrl-C's default action, as in a terminal (a background job's shell may ignore SIGINT)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _files(folder: Path) -> dict[str, str]:

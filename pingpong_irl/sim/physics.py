@@ -161,6 +161,8 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
         space._locked = True  # as pymunk's Space.step does around each engine step
         while s.reason is None:
             step(handle, s.dt)
+            if _raised:  # an exception inside the C callback (Ctrl-C, a bug) is raised here, where Python runs
+                raise _raised.pop()
             if s.pending:
                 x, y, z, vx, vy, vz = settle(s, body)
                 if s.t >= s.t_max:
@@ -177,6 +179,9 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
                   end=BallState(*s.end), reason=s.reason,
                   track=None if s.track is None else np.array(s.track, dtype=float), steps=s.steps)
 
+
+_raised: list[BaseException] = []
+"""An exception raised inside the ball's C velocity callback, for the step loop to raise (e.g. KeyboardInterrupt)."""
 
 _spare = threading.local()
 """Each thread's idle engine spaces by settings, reset after every flight."""
@@ -197,7 +202,10 @@ def _space(settings: PhysicsSettings) -> tuple[pymunk.Space, pymunk.Body, object
     space, body = build_space(settings, velocity_func=_air_step)
 
     def step(_body, _gravity, _damping, dt, body=body):
-        _air_step(body, None, 0.0, dt)
+        try:
+            _air_step(body, None, 0.0, dt)
+        except BaseException as exc:  # cffi cannot pass it on through chipmunk: the step loop raises it
+            _raised.append(exc)
 
     hook = _ffi.callback("cpBodyVelocityFunc", step)
     _cp.cpBodySetVelocityUpdateFunc(body._body, hook)
