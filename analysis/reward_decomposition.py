@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from docblocks import replace_block
 
 from pingpong_irl import RelativeEntropyIRL, reward_cosine
 from pingpong_irl.irl import ShotSampler, outcomes, shots
@@ -199,15 +200,6 @@ def table(results: pd.DataFrame) -> list[str]:
     return lines
 
 
-def replace_block(path: Path, body: list[str]) -> None:
-    text = path.read_text() if path.exists() else ""
-    block = "\n".join([BEGIN, "", *body, "", END])
-    if BEGIN in text:
-        head, rest = text.split(BEGIN, 1)
-        text = head + block + rest.split(END, 1)[1]
-    else:
-        text = text.rstrip() + "\n\n" + block + "\n"
-    path.write_text(text)
 
 
 def main() -> None:
@@ -242,7 +234,7 @@ def main() -> None:
         results = pd.concat(runs).groupby(level=0, sort=False).median()
         body += ["", f"**Subject with H = {horizon}** ({min(sizes)}–{max(sizes)} subject strokes per seed):", "",
                  *table(results)]
-    replace_block(args.out, body)
+    replace_block(args.out, BEGIN, END, body)
     print("\n".join(body))
 
 

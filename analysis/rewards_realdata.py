@@ -21,6 +21,8 @@ import tempfile
 import warnings
 from pathlib import Path
 
+from docblocks import replace_block
+
 from pingpong_irl.cli import main as cli
 
 REPO = Path(__file__).resolve().parents[1]
@@ -131,16 +133,6 @@ def other_tables(data: Path, work: Path) -> list[str]:
     return lines
 
 
-def replace_block(path: Path, body: list[str]) -> None:
-    """Replace the text between this script's markers in ``path`` (appended when absent)."""
-    text = path.read_text() if path.exists() else ""
-    block = "\n".join([BEGIN, "", *body, "", END])
-    if BEGIN in text:
-        head, rest = text.split(BEGIN, 1)
-        text = head + block + rest.split(END, 1)[1]
-    else:
-        text = text.rstrip() + "\n\n" + block + "\n"
-    path.write_text(text)
 
 
 def main() -> None:
@@ -155,7 +147,7 @@ def main() -> None:
                 "### Sony Ace: every player fitted alone (defaults, H = 1, `--experts <player>`, others as baseline)",
                 "", *sony_table(args.data, work), "",
                 "### Lyon, TT3D and PaLSim: default fits of the first player", "", *other_tables(args.data, work)]
-    replace_block(args.out, body)
+    replace_block(args.out, BEGIN, END, body)
     print("\n".join(body))
 
 

@@ -22,6 +22,7 @@ import tempfile
 from pathlib import Path
 
 import pandas as pd
+from docblocks import replace_block
 from rewards_realdata import load, run
 
 from pingpong_irl.features import compute_features
@@ -164,20 +165,10 @@ def main() -> None:
                     "The model is fitted on every labelled Sony player, on the features both tables supply; the "
                     "Sony accuracy beside it is the leave-one-player-out figure on that same feature set.",
                     *lyon_part(args.data, sony, available(sony), work)]
-    _replace(args.out, body)
+    replace_block(args.out, BEGIN, END, body)
     print("\n".join(body))
 
 
-def _replace(path: Path, body: list[str]) -> None:
-    """Replace this script's block in ``path`` (its markers differ from the rewards script's)."""
-    text = path.read_text() if path.exists() else ""
-    block = "\n".join([BEGIN, "", *body, "", END])
-    if BEGIN in text:
-        head, rest = text.split(BEGIN, 1)
-        text = head + block + rest.split(END, 1)[1]
-    else:
-        text = text.rstrip() + "\n\n" + block + "\n"
-    path.write_text(text)
 
 
 if __name__ == "__main__":
