@@ -67,6 +67,23 @@ def on_cluster(address: str | None, what: str = "--scheduler") -> Iterator[str |
         client.close()
 
 
+def one_thread(user_api: str):
+    """Give a context in which the native ``user_api`` pools ("openmp", "blas") run one thread.
+
+    Small models fit and predict faster on one thread; the loaded libraries are scanned once
+    (a fresh ``threadpool_limits`` rescans them, some ms each time, which a fit paid dozens of times).
+    """
+    global _CONTROLLER
+    if _CONTROLLER is None:
+        from threadpoolctl import ThreadpoolController
+
+        _CONTROLLER = ThreadpoolController()
+    return _CONTROLLER.limit(limits=1, user_api=user_api)
+
+
+_CONTROLLER = None
+
+
 def runner(n_jobs: int | None = None, **kwargs) -> Parallel:
     """Give a joblib runner: ``n_jobs`` local processes, or every worker of the active cluster."""
     if _CLUSTER.get() is not None:  # the backend comes from on_cluster's configuration (named here, joblib 1.6

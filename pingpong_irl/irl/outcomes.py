@@ -31,9 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import ndtr
 from sklearn.ensemble import HistGradientBoostingClassifier
-from threadpoolctl import threadpool_limits
 
 from ..features import OUTCOME_CODES, shot_features
+from ..parallel import one_thread
 from ..table import HALF_LENGTH, HALF_WIDTH
 from .shots import AimedShots, StrokeShots
 
@@ -187,7 +187,7 @@ class _Trees:
     """The input columns the trees use (those that vary in the training strokes)."""
 
     def probability(self, inputs: np.ndarray) -> np.ndarray:
-        with threadpool_limits(limits=1, user_api="openmp"):
+        with one_thread("openmp"):
             return self.model.predict_proba(inputs[:, self.columns])[:, 1]
 
 
@@ -205,7 +205,7 @@ def _classifier(inputs: np.ndarray, labels: np.ndarray, random_state: int):
     trees = HistGradientBoostingClassifier(**TREE_SETTINGS, categorical_features=categorical,
                                            random_state=random_state)
     # One thread: on a few thousand strokes the trees' threads cost more than they save (more so on a busy machine).
-    with threadpool_limits(limits=1, user_api="openmp"):
+    with one_thread("openmp"):
         return _Trees(trees.fit(inputs[:, columns], labels.astype(int)), columns)
 
 

@@ -30,10 +30,10 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import minimize
 from sklearn.utils.validation import check_is_fitted
-from threadpoolctl import threadpool_limits
 
 from ..errors import FitError, FitWarning
 from ..features import compute_features
+from ..parallel import one_thread
 from ..parameters import check_parameters
 from ..strokes import validate_strokes
 from .base import NO_BASELINE, IRLEstimator, warn_if_indistinguishable
@@ -206,7 +206,7 @@ class RelativeEntropyIRL(IRLEstimator):
             return -value + epsilon @ (x[:d] + x[d:]), np.concatenate([-g + epsilon, g + epsilon])
 
         # Matrix-vector products of this shape run slower on several BLAS threads (measured on 2 cores).
-        with threadpool_limits(limits=1, user_api="blas"):
+        with one_thread("blas"):
             result = minimize(negative_dual, np.zeros(2 * d), jac=True, method="L-BFGS-B",
                               bounds=[(0.0, None)] * (2 * d),
                               options={"maxiter": int(self.max_iter), "gtol": 1e-9, "ftol": 1e-13})

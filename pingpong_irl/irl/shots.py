@@ -15,10 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 from sklearn.ensemble import HistGradientBoostingRegressor
-from threadpoolctl import threadpool_limits
 
 from ..errors import FitError
 from ..features import OUTCOME_CODES, receiver_forehand
+from ..parallel import one_thread
 from ..strokes import rally_codes
 from ..table import HALF_LENGTH, HALF_WIDTH, hitter_side_sign
 from .states import StateScale, stroke_states
@@ -186,7 +186,7 @@ class ShotProposal:
                                                           if self.elevation_range is None else self.elevation_range))
         top_rows = rows[ok] if own_rows is None else np.asarray(own_rows)[np.isfinite(shots.speed[own_rows])]
         if self.speed_range is None and len(top_rows) >= 50:
-            with threadpool_limits(limits=1, user_api="openmp"):
+            with one_thread("openmp"):
                 self.top_speed_ = HistGradientBoostingRegressor(
                     loss="quantile", quantile=TOP_SPEED_QUANTILE, max_iter=100, learning_rate=0.1, max_leaf_nodes=15,
                     random_state=self.random_state).fit(shots.states[top_rows], shots.speed[top_rows])
@@ -197,7 +197,7 @@ class ShotProposal:
         low, high = self.speed_range_
         if self.top_speed_ is None:
             return np.full(len(rows), high)
-        with threadpool_limits(limits=1, user_api="openmp"):
+        with one_thread("openmp"):
             return np.clip(self.top_speed_.predict(shots.states[rows]), low + 1.0, high)
 
     def sample(self, shots: StrokeShots, rows: np.ndarray, k: int, rng: np.random.Generator,
