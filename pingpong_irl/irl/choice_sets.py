@@ -82,7 +82,8 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
             elevation_bounds = np.stack([np.fmin(base[0], seen - 2 * ELEVATION_ERROR),
                                          np.fmax(base[1], seen + 2 * ELEVATION_ERROR)], axis=-1)
     alternatives = proposal.sample(shots, rows, k, rng, top=top, elevation_range=elevation_bounds)
-    alt_features = expected_windows(shots, rows, alternatives, names, outcomes, continuation)
+    alt_outcomes = outcomes.predict(shots, rows, alternatives)
+    alt_features = expected_windows(shots, rows, alternatives, names, outcomes, continuation, alt_outcomes)
     log_density = -np.log(2 * HALF_LENGTH * HALF_WIDTH) * np.ones(n)  # the proposal's, uniform
     if launches:
         log_density -= np.log(top - low)
@@ -91,7 +92,7 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     alt_valid = alternatives.valid & np.isfinite(alt_features).all(axis=-1)
 
     if m == 0:
-        return _single(shots, rows, names, proposal, outcomes, continuation, observed, censored, alternatives,
+        return _single(shots, rows, names, proposal, outcomes, continuation, observed, censored, alt_outcomes[1],
                        alt_features, alt_valid)
 
     # Latent aims around where the observed ball came down (only strokes whose landing is known).
@@ -149,7 +150,7 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     # Chosen: the aims (their mean, times the kernel's mass on the table and the proposal's density), or, for a
     # failed ball with no known landing, the alternatives weighted by their chance of failing.
     chosen_weight = np.where(aim_valid, (mass + log_density - np.log(m))[:, None], -np.inf)
-    lost = outcomes.predict(shots, rows, alternatives)[1]
+    lost = alt_outcomes[1]
     width = max(m, k)
     chosen = np.zeros((n, width, len(names)))
     chosen_w = np.full((n, width), -np.inf)
@@ -164,10 +165,13 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
 
 
 def expected_windows(shots: StrokeShots, rows: np.ndarray, candidates: AimedShots, names, outcomes: OutcomeModel,
-                     continuation: Continuation | None) -> np.ndarray:
-    """Give (n, k, d) expected window features of candidate shots (raw units, see :mod:`.continuation`)."""
+                     continuation: Continuation | None, predicted: tuple | None = None) -> np.ndarray:
+    """Give (n, k, d) expected window features of candidate shots (raw units, see :mod:`.continuation`).
+
+    ``predicted``: the candidates' (won, lost) when already predicted by ``outcomes``.
+    """
     n, k = candidates.aim_x.shape
-    won, lost = outcomes.predict(shots, rows, candidates)
+    won, lost = outcomes.predict(shots, rows, candidates) if predicted is None else predicted
     sign = shots.sign[rows][:, None]
     v = candidates.velocity
     columns = {**shots.receiver_columns(rows), "vx": sign * v[..., 0], "vy": sign * v[..., 1], "vz": v[..., 2],
@@ -187,7 +191,7 @@ def expected_windows(shots: StrokeShots, rows: np.ndarray, candidates: AimedShot
     return lost[..., None] * failed + won[..., None] * winner + returned[..., None] * after
 
 
-def _single(shots, rows, names, proposal, outcomes, continuation, observed, censored, alternatives, alt_features,
+def _single(shots, rows, names, proposal, outcomes, continuation, observed, censored, alt_lost, alt_features,
             alt_valid) -> ChoiceSets:
     """The classic conditional sets: the observed shot, scored where it came down, against its alternatives."""
     aim_x = np.clip(np.nan_to_num(observed.aim_x, nan=HALF_LENGTH / 2), INSET, HALF_LENGTH - INSET)
@@ -200,8 +204,7 @@ def _single(shots, rows, names, proposal, outcomes, continuation, observed, cens
         shot = AimedShots(aim_x, aim_y, observed.speed, observed.velocity, np.ones_like(aim_x, dtype=bool))
     own = expected_windows(shots, rows, shot, names, outcomes, continuation)
     if censored.any():  # a failed ball of unknown landing: the alternatives' expectation, weighted by failing
-        lost = outcomes.predict(shots, rows[censored], _take(alternatives, censored))[1]
-        weight = np.where(alt_valid[censored], lost, 0.0)
+        weight = np.where(alt_valid[censored], alt_lost[censored], 0.0)
         total = np.maximum(weight.sum(axis=1, keepdims=True), 1e-12)
         own[censored, 0] = np.einsum("nk,nkd->nd", weight / total, np.nan_to_num(alt_features[censored]))
     options = np.concatenate([own, alt_features], axis=1)

@@ -27,7 +27,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from sklearn.linear_model import RidgeCV
 from sklearn.neighbors import KNeighborsRegressor
 
 from ..features import OUTCOME_CODES
@@ -98,7 +97,12 @@ class Continuation:
         n, k = candidates.aim_x.shape
         if self.model_ is None:  # no returned stroke: nothing comes after any shot
             return np.ones((n, k)), np.zeros((n, k, self.n_features_))
-        out = self.model_.predict(self._inputs(shots, rows, candidates.actions())).reshape(n, k, -1)
+        actions = candidates.actions()
+        if isinstance(self.model_, _Quadratic):
+            z_action = self.action_scale_.transform(actions.reshape(n * k, -1)).reshape(n, k, -1)
+            out = self.model_.predict_grouped(shots.states[rows], z_action)
+        else:
+            out = self.model_.predict(self._inputs(shots, rows, actions)).reshape(n, k, -1)
         return out[..., 0], out[..., 1:]
 
     def _inputs(self, shots: StrokeShots, rows: np.ndarray, actions: np.ndarray) -> np.ndarray:
@@ -128,15 +132,42 @@ class _Quadratic:
         terms = self._terms(inputs)
         self.term_mean_, term_std = terms.mean(axis=0), terms.std(axis=0)
         self.term_std_ = np.where(term_std > 0, term_std, 1.0)
-        ridge = RidgeCV(alphas=RIDGE_PENALTIES).fit((terms - self.term_mean_) / self.term_std_, targets)
-        self.coef_ = ridge.coef_.T / self.term_std_[:, None]
-        self.intercept_ = ridge.intercept_ - self.term_mean_ @ self.coef_
-        self.penalty_ = float(ridge.alpha_)
+        coef, intercept, self.penalty_ = ridge_gcv((terms - self.term_mean_) / self.term_std_, targets,
+                                                   RIDGE_PENALTIES)
+        self.coef_ = coef / self.term_std_[:, None]
+        self.intercept_ = intercept - self.term_mean_ @ self.coef_
         return self
 
     def _terms(self, inputs: np.ndarray) -> np.ndarray:
         z = (inputs[:, self.columns_] - self.centre_) / self.spread_
         return np.hstack([z, z[:, self.pairs_[0]] * z[:, self.pairs_[1]]])
+
+    def predict_grouped(self, state: np.ndarray, action: np.ndarray) -> np.ndarray:
+        """Give (n, k, t) predictions at [state (n, s), action (n, k, a)]: the k shots of a stroke share its state.
+
+        The same sums as :meth:`predict` regrouped: the state's own terms are summed once per stroke, and its
+        products with the action fold into per-stroke coefficients of the action, so the cost per shot is that of
+        the action's few terms, not of all the pairs.
+        """
+        n, k, _ = action.shape
+        s, columns = state.shape[1], self.columns_
+        of_state = columns < s
+        ps, p = int(of_state.sum()), len(columns)
+        first, second = self.pairs_
+        linear, quadratic = self.coef_[:p], self.coef_[p:]
+        ss, sa, aa = second < ps, (first < ps) & (second >= ps), first >= ps
+        mixed = np.zeros((ps, p - ps, self.coef_.shape[1]))
+        mixed[first[sa], second[sa] - ps] = quadratic[sa]
+        out = np.empty((n, k, self.coef_.shape[1]))
+        for start in range(0, n, max(PREDICT_CHUNK // max(k, 1), 1)):  # blocks of strokes, to bound the memory
+            block = slice(start, start + max(PREDICT_CHUNK // max(k, 1), 1))
+            zs = (state[block][:, columns[of_state]] - self.centre_[of_state]) / self.spread_[of_state]
+            za = (action[block][..., columns[~of_state] - s] - self.centre_[~of_state]) / self.spread_[~of_state]
+            base = self.intercept_ + zs @ linear[:ps] + (zs[:, first[ss]] * zs[:, second[ss]]) @ quadratic[ss]
+            slope = linear[ps:] + np.einsum("ni,ijt->njt", zs, mixed)
+            out[block] = (base[:, None, :] + za @ slope
+                          + (za[..., first[aa] - ps] * za[..., second[aa] - ps]) @ quadratic[aa])
+        return out
 
     def predict(self, inputs: np.ndarray) -> np.ndarray:
         out = np.empty((len(inputs), len(self.intercept_)))
@@ -144,3 +175,33 @@ class _Quadratic:
             block = slice(start, start + PREDICT_CHUNK)
             out[block] = self._terms(inputs[block]) @ self.coef_ + self.intercept_
         return out
+
+
+def ridge_gcv(inputs: np.ndarray, targets: np.ndarray, penalties: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Give (coef (q, t), intercept (t,), penalty) of ridge regression, the penalty chosen by leave-one-out error.
+
+    The criterion of scikit-learn's ``RidgeCV`` (mean squared leave-one-out residual over strokes and targets,
+    the intercept unpenalised) from one decomposition of the centred inputs shared by every penalty: per
+    penalty the cost is that of a product with the singular vectors, not of a new solve.
+    """
+    mean_y = targets.mean(axis=0)
+    centred = inputs - inputs.mean(axis=0)
+    y = targets - mean_y
+    if centred.shape[1] == 0:
+        return np.zeros((0, targets.shape[1])), mean_y, float(penalties[0])
+    squared, v = np.linalg.eigh(centred.T @ centred)  # the thin SVD from the (q, q) Gram matrix: cheaper
+    kept = squared > squared.max() * 1e-12  # directions the strokes do not span carry nothing
+    squared, v = squared[kept], v[:, kept]
+    singular = np.sqrt(squared)
+    u = (centred @ v) / singular
+    projected = u.T @ y
+    best, chosen = np.inf, float(penalties[0])
+    for penalty in penalties:
+        shrink = squared / (squared + penalty)
+        leverage = 1.0 / len(y) + (u * u) @ shrink
+        with np.errstate(divide="ignore", invalid="ignore"):
+            error = float(np.mean(((y - u @ (shrink[:, None] * projected)) / (1.0 - leverage)[:, None]) ** 2))
+        if error < best:
+            best, chosen = error, float(penalty)
+    coef = v @ ((singular / (squared + chosen))[:, None] * projected)
+    return coef, mean_y - inputs.mean(axis=0) @ coef, chosen
