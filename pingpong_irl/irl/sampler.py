@@ -20,6 +20,7 @@ from sklearn.base import BaseEstimator
 
 from ..errors import FitWarning, ParameterError
 from ..features import OUTCOME_CODES
+from ..parallel import one_thread
 from ..parameters import check_parameters
 from .choice_sets import ChoiceSets, build_choice_sets
 from .continuation import CONTINUATION_MODELS, Continuation
@@ -79,6 +80,12 @@ class ShotSampler(BaseEstimator):
             continuation_rows: np.ndarray, horizon: int, random_state: int = 0) -> ShotSampler:
         """Learn the proposal and outcome model from ``rows`` and the continuation from ``continuation_rows``."""
         check_parameters(self)
+        # One BLAS thread: the products are small (the continuation's ridge), and a second thread costs more than
+        # it saves, several times more on a busy machine.
+        with one_thread("blas"):
+            return self._fit(strokes, values, members, rows, continuation_rows, horizon, random_state)
+
+    def _fit(self, strokes, values, members, rows, continuation_rows, horizon, random_state) -> ShotSampler:
         key = self._fit_key(strokes, rows, continuation_rows, random_state)
         fitted = _FITTED.get(key)
         if fitted is None:
@@ -90,7 +97,7 @@ class ShotSampler(BaseEstimator):
             for name, value in fitted.items():
                 setattr(self, name, value)
             if self.warning_ is not None:
-                warnings.warn(self.warning_, FitWarning, stacklevel=2)
+                warnings.warn(self.warning_, FitWarning, stacklevel=3)
         self.horizon_ = int(horizon)
         shots = self.shots_of(strokes) if horizon > 1 else None
         self.continuation_ = (Continuation(self.k_neighbors, random_state, self.continuation).fit(
@@ -120,7 +127,7 @@ class ShotSampler(BaseEstimator):
                              f"recorded bounces (above {FLIGHT_MODEL_TOLERANCE} m), so launches are not trusted: the "
                              f"alternatives' elevations are drawn within the recorded range and a failed ball's "
                              f"landing counts as unknown.")
-            warnings.warn(self.warning_, FitWarning, stacklevel=4)
+            warnings.warn(self.warning_, FitWarning, stacklevel=5)
         clearance = None
         if self.trusted_launch_:
             observed = shots.observed(rows)
@@ -146,8 +153,9 @@ class ShotSampler(BaseEstimator):
 
     def choice_sets(self, strokes: pd.DataFrame, rows: np.ndarray, names, rng: np.random.Generator) -> ChoiceSets:
         """Give the choice sets (raw window features) of the strokes on ``rows``."""
-        return build_choice_sets(self.shots_of(strokes), rows, names, self.proposal_, self.outcomes_,
-                                 self.continuation_, int(self.n_alternatives), int(self.n_aims), rng)
+        with one_thread("blas"):  # small products: a second thread costs more than it saves, far more under load
+            return build_choice_sets(self.shots_of(strokes), rows, names, self.proposal_, self.outcomes_,
+                                     self.continuation_, int(self.n_alternatives), int(self.n_aims), rng)
 
     def describe(self) -> dict:
         """Give the fitted strategy as plain data (for the fit's diagnostics)."""
