@@ -27,6 +27,9 @@ PROPOSAL_PERCENTILES = (1.0, 99.0)
 """Percentiles of the fitted strokes' speeds and elevations that bound the proposal."""
 TOP_SPEED_QUANTILE = 0.95
 """Quantile of the recorded speeds at similar states taken as the fastest shot a player can play there."""
+TOP_SPEED_TREES = {"max_iter": 50, "learning_rate": 0.2, "max_leaf_nodes": 8}
+"""Gradient-boosted trees of the quantile regression of the fastest shot on the state (few small trees: a
+quantile tree's leaves cost a percentile each)."""
 FLIGHT_MODEL_TOLERANCE = 0.15
 """Median distance [m] from recorded bounces to the flight model's landings up to which launches are trusted."""
 TOPSPIN_LIMITS = (-200.0, 300.0)
@@ -188,7 +191,7 @@ class ShotProposal:
         if self.speed_range is None and len(top_rows) >= 50:
             with one_thread("openmp"):
                 self.top_speed_ = HistGradientBoostingRegressor(
-                    loss="quantile", quantile=TOP_SPEED_QUANTILE, max_iter=100, learning_rate=0.1, max_leaf_nodes=15,
+                    loss="quantile", quantile=TOP_SPEED_QUANTILE, **TOP_SPEED_TREES,
                     random_state=self.random_state).fit(shots.states[top_rows], shots.speed[top_rows])
         return self
 
