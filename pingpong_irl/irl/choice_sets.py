@@ -82,16 +82,15 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
             elevation_bounds = np.stack([np.fmin(base[0], seen - 2 * ELEVATION_ERROR),
                                          np.fmax(base[1], seen + 2 * ELEVATION_ERROR)], axis=-1)
     alternatives = proposal.sample(shots, rows, k, rng, top=top, elevation_range=elevation_bounds)
-    alt_outcomes = outcomes.predict(shots, rows, alternatives)
-    alt_features = expected_windows(shots, rows, alternatives, names, outcomes, continuation, alt_outcomes)
     log_density = -np.log(2 * HALF_LENGTH * HALF_WIDTH) * np.ones(n)  # the proposal's, uniform
     if launches:
         log_density -= np.log(top - low)
         if elevation_bounds is not None:
             log_density -= np.log(elevation_bounds[:, 1] - elevation_bounds[:, 0])
-    alt_valid = alternatives.valid & np.isfinite(alt_features).all(axis=-1)
-
     if m == 0:
+        alt_outcomes = outcomes.predict(shots, rows, alternatives)
+        alt_features = expected_windows(shots, rows, alternatives, names, outcomes, continuation, alt_outcomes)
+        alt_valid = alternatives.valid & np.isfinite(alt_features).all(axis=-1)
         return _single(shots, rows, names, proposal, outcomes, continuation, observed, censored, alt_outcomes[1],
                        alt_features, alt_valid)
 
@@ -135,7 +134,12 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
         aims = proposal.launch(shots, rows, aim_x, aim_y, aim_speed, elevation)
     else:
         aims = AimedShots(aim_x, aim_y, np.full((n, m), np.nan), np.full((n, m, 3), np.nan), np.ones((n, m), bool))
-    aim_features = expected_windows(shots, rows, aims, names, outcomes, continuation)
+    # The alternatives and the aims scored together: one pass of each model over all the candidates.
+    both = _joined(alternatives, aims)
+    alt_lost = (predicted := outcomes.predict(shots, rows, both))[1][:, :k]
+    features = expected_windows(shots, rows, both, names, outcomes, continuation, predicted)
+    alt_features, aim_features = features[:, :k], features[:, k:]
+    alt_valid = alternatives.valid & np.isfinite(alt_features).all(axis=-1)
     aim_valid = aims.valid & np.isfinite(aim_features).all(axis=-1) & known[:, None]
 
     # Importance weights of the options over the mixture of the proposal (k draws) and the kernel (m draws).
@@ -150,7 +154,7 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     # Chosen: the aims (their mean, times the kernel's mass on the table and the proposal's density), or, for a
     # failed ball with no known landing, the alternatives weighted by their chance of failing.
     chosen_weight = np.where(aim_valid, (mass + log_density - np.log(m))[:, None], -np.inf)
-    lost = alt_outcomes[1]
+    lost = alt_lost
     width = max(m, k)
     chosen = np.zeros((n, width, len(names)))
     chosen_w = np.full((n, width), -np.inf)
@@ -218,6 +222,18 @@ def _single(shots, rows, names, proposal, outcomes, continuation, observed, cens
 
 def _unit(names, name: str) -> np.ndarray:
     return np.array([1.0 if nm == name else 0.0 for nm in names])
+
+
+def _joined(first: AimedShots, second: AimedShots) -> AimedShots:
+    """Give the candidates of ``first`` and then of ``second`` at each stroke, as one (n, k₁ + k₂) set.
+
+    Both come from one proposal's launches, so both have net clearances or neither has.
+    """
+    clearance = (None if first.net_clearance is None or second.net_clearance is None
+                 else np.concatenate([first.net_clearance, second.net_clearance], axis=1))
+    return AimedShots(*(np.concatenate([a, b], axis=1) for a, b in zip(
+        (first.aim_x, first.aim_y, first.speed, first.velocity, first.valid),
+        (second.aim_x, second.aim_y, second.speed, second.velocity, second.valid), strict=True)), clearance)
 
 
 def _take(shots: AimedShots, keep: np.ndarray) -> AimedShots:
