@@ -56,8 +56,8 @@ PARTS = [
     (shots.ShotProposal, "fit", "proposal: quantile GBM of top speed"),
     (outcomes.OutcomeModel, "fit", "outcome model: fit (GBMs, calibration)"),
     (outcomes.OutcomeModel, "predict", "outcome model: predict"),
-    (continuation.Continuation, "fit", "continuation k-NN: fit"),
-    (continuation.Continuation, "predict", "continuation k-NN: predict"),
+    (continuation.Continuation, "fit", "continuation (quadratic ridge): fit"),
+    (continuation.Continuation, "predict", "continuation (quadratic ridge): predict"),
     (sampler, "build_choice_sets", "choice sets (incl. outcome and continuation predictions)"),
     (relative_entropy, "minimize", "solver (L-BFGS-B)"),
 ]

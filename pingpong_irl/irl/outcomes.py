@@ -51,8 +51,8 @@ MIN_CLASSIFIER_STROKES = 60
 TREE_SETTINGS = {"learning_rate": 0.2, "max_iter": 200, "max_leaf_nodes": 8, "min_samples_leaf": 20,
                  "early_stopping": True, "validation_fraction": 0.15, "n_iter_no_change": 5}
 """Gradient-boosted trees of the outcome classifiers, stopped early on a held-out share of their strokes. Small
-trees at a high rate: their cost is mostly per tree, and on the recovery grid they recover as well as 15-leaf
-trees at rate 0.1 stopped after 10 idle rounds, at about half the cost (``docs/rewards.md``, fit cost)."""
+trees at a high rate: their cost is mostly per tree, and on the skilled-opponent grid they recover about as well
+as 15-leaf trees at rate 0.1 stopped after 10 idle rounds, at about half the cost (``docs/rewards.md``, fit cost)."""
 _SIGMA_GRID = np.geomspace(0.003, 3.0, 240)
 
 

@@ -27,9 +27,10 @@ PROPOSAL_PERCENTILES = (1.0, 99.0)
 """Percentiles of the fitted strokes' speeds and elevations that bound the proposal."""
 TOP_SPEED_QUANTILE = 0.95
 """Quantile of the recorded speeds at similar states taken as the fastest shot a player can play there."""
-TOP_SPEED_TREES = {"max_iter": 50, "learning_rate": 0.2, "max_leaf_nodes": 8}
-"""Gradient-boosted trees of the quantile regression of the fastest shot on the state (few small trees: a
-quantile tree's leaves cost a percentile each)."""
+TOP_SPEED_TREES = {"max_iter": 100, "learning_rate": 0.1, "max_leaf_nodes": 15}
+"""Gradient-boosted trees of the quantile regression of the fastest shot on the state. Fewer or smaller trees
+are cheaper (a quantile tree's leaves cost a percentile each) but cost MMG about 0.03 of median cosine on the
+skilled-opponent grid (50 trees of 8 leaves at rate 0.2, or 100 of 8 at 0.1; ``docs/rewards.md``, fit cost)."""
 FLIGHT_MODEL_TOLERANCE = 0.15
 """Median distance [m] from recorded bounces to the flight model's landings up to which launches are trusted."""
 TOPSPIN_LIMITS = (-200.0, 300.0)
