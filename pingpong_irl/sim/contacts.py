@@ -28,6 +28,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
 import pymunk
 
 from ..ballistics import MOMENT_OF_INERTIA_FACTOR
@@ -41,6 +42,10 @@ MOMENT = MOMENT_OF_INERTIA_FACTOR * BALL_MASS * BALL_RADIUS**2
 """Moment of inertia of the ball about its centre [kg m²]."""
 EFFECTIVE_MASS = 1.0 / (1.0 / BALL_MASS + BALL_RADIUS**2 / MOMENT)
 """Mass [kg] that a tangential impulse at the contact point sees: slip changes by J / this."""
+INDEX_FATTENING = float(np.float32(0.1))
+"""chipmunk's ``0.1f``: how much its shape index fattens a moving body's box (see :func:`leaf_box`)."""
+FAR_MARGIN = 0.001
+"""Clearance [m] beyond touching in the plane at which a ball is certainly not in contact for the engine."""
 
 
 @dataclass(frozen=True)
@@ -67,7 +72,8 @@ class FlightState:
 
     __slots__ = ("t", "y", "ux", "uy", "uz", "cx", "cy", "cz", "wx", "wy", "wz", "dt", "steps", "pending",
                  "lateral_share", "contacts", "track", "reason", "end", "armed", "stop_x", "stop_sign", "meet", "t_max",
-                 "floor_z", "fine", "coarse", "max_travel", "table_box", "net_box")
+                 "floor_z", "fine", "coarse", "max_travel", "table_box", "net_box", "x", "z", "clear", "coast",
+                 "persistence", "far_box", "leaf")
 
     def __init__(self, settings: PhysicsSettings, start: BallState, stop_x: float | None, record: bool,
                  meet: Callable | None = None) -> None:
@@ -94,6 +100,29 @@ class FlightState:
         # The surfaces grown by the ball's radius: the ball's centre must enter one to touch.
         self.table_box = (-HALF_LENGTH - r, HALF_LENGTH + r, -settings.table_thickness - r, r, HALF_WIDTH)
         self.net_box = (-half_net - r, half_net + r, -r, NET_HEIGHT + r, HALF_WIDTH + NET_OVERHANG)
+        # Coasting (see :mod:`.physics`): the ball's plane position at the start of a coasting step; how many
+        # steps in a row have ended clear of both surfaces in the plane, whatever y; the engine's arbiter
+        # persistence in steps (set by the flight from its space); and the plane boxes, grown by a
+        # millimetre more, outside which the engine cannot find a contact.
+        self.x, self.z = start.x, start.z
+        self.coast = False
+        self.persistence = self.clear = 3
+        m = FAR_MARGIN
+        self.far_box = (self.table_box[0] - m, self.table_box[1] + m, self.table_box[2] - m, self.table_box[3] + m,
+                        self.net_box[0] - m, self.net_box[1] + m, self.net_box[2] - m, self.net_box[3] + m)
+
+        self.leaf = (0.0, 0.0, 0.0, 0.0)  # the engine's box for the ball in its shape index (leaf_box); set by fly()
+
+    def far(self, x: float, z: float) -> bool:
+        """Tell whether a ball centred at (x, z) in the plane is clear of the table and the net, whatever its y."""
+        tx0, tx1, tz0, tz1, nx0, nx1, nz0, nz1 = self.far_box
+        return (x < tx0 or x > tx1 or z < tz0 or z > tz1) and (x < nx0 or x > nx1 or z < nz0 or z > nz1)
+
+    def filed(self, x: float, z: float) -> bool:
+        """Tell whether a ball centred at (x, z) is still inside its box in the engine's shape index (``leaf``)."""
+        left, bottom, right, top = self.leaf
+        r = BALL_RADIUS
+        return left <= x - r and right >= x + r and bottom <= z - r and top >= z + r
 
 
 def build_space(settings: PhysicsSettings, velocity_func: Callable | None = None) -> tuple[pymunk.Space, pymunk.Body]:
@@ -127,6 +156,22 @@ def build_space(settings: PhysicsSettings, velocity_func: Callable | None = None
             space.on_collision(BALL, shape_type, begin=_touch, pre_solve=_share_friction,
                                post_solve=_lateral_friction, data=Surface(kind, friction, half_width))
     return space, body
+
+
+def leaf_box(x: float, z: float, vx: float, vz: float) -> tuple[float, float, float, float]:
+    """Give the box (left, bottom, right, top) [m] chipmunk's shape index files a ball at (x, z) moving at (vx, vz) in.
+
+    The index (a bounding-box tree) re-files the ball only when its own box leaves this
+    one, fattened by a tenth of its size and a tenth of a second of travel; which static
+    shapes it pairs the ball with, and so the order of two simultaneous contacts, date
+    from that moment. These are chipmunk's float operations (its ``0.1f`` is a float32).
+    """
+    r, coef = BALL_RADIUS, INDEX_FATTENING
+    left, bottom, right, top = x - r, z - r, x + r, z + r
+    ex, ez = (right - left) * coef, (top - bottom) * coef
+    wx, wz = vx * coef, vz * coef
+    return (left + (-ex if -ex < wx else wx), bottom + (-ez if -ez < wz else wz),
+            right + (ex if ex > wx else wx), top + (ez if ez > wz else wz))
 
 
 def time_to_contact(s: FlightState, x: float, y: float, z: float, vx: float, vy: float, vz: float,

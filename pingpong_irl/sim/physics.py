@@ -50,6 +50,12 @@ through pymunk's own cffi library instead of ``Space.step`` and the body's prope
 same C calls on the same values, without pymunk's per-step Python bookkeeping (locking for
 callbacks that add or remove objects, which these never do), which cost a quarter of a step.
 
+**Coasting** (:mod:`.coasting`). Open-air steps in which nothing the engine does could
+show later (no contact possible in the plane, no arbiter held, the ball still inside its
+box in chipmunk's shape index) are flown in Python alone with the same float operations,
+so about four steps in five never enter the engine and the flight stays bit-identical.
+The step loop keeps track of that box (:func:`.contacts.leaf_box`) as chipmunk does.
+
 Each thread keeps an idle space per settings and resets it after every flight (the ball's
 shape is taken out and put back, which drops every arbiter and cached impulse): about 5 µs
 instead of 60–100 µs for a fresh space with its callbacks. A flight depends only on its
@@ -72,13 +78,18 @@ from pymunk._chipmunk import lib as _cp  # the C engine pymunk wraps (see "Stepp
 
 from ..ballistics import DRAG_FACTOR, MAGNUS_FACTOR
 from ..errors import ScenarioError
-from ..table import GRAVITY
+from ..table import BALL_RADIUS, GRAVITY
 from .air import advance
-from .contacts import FlightState, build_space, overlaps, settle, time_to_contact
+from .coasting import coast, finish
+from .contacts import FlightState, build_space, leaf_box, overlaps, settle, time_to_contact
 from .state import BallState, PhysicsSettings
 
 _sqrt = math.sqrt
 _cp_set_velocity = _cp.cpBodySetVelocity
+_cp_get_position, _cp_get_velocity = _cp.cpBodyGetPosition, _cp.cpBodyGetVelocity
+_R = BALL_RADIUS
+COASTING = True
+"""Let the steps that nothing in the engine would notice be flown in Python alone (see "Coasting"); off to compare."""
 
 __all__ = ["BallState", "Contact", "Flight", "PhysicsSettings", "fly", "build_space"]
 
@@ -150,17 +161,29 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
         raise ScenarioError(f"fly() start ball height z = {start.z} m is at or below the floor; "
                             f"expected > {s.floor_z}.")
     space, body, hook = _space(settings)
+    s.persistence = s.clear = space.collision_persistence  # a fresh or reset space holds no arbiter
+    s.leaf = body.leaf
     body.flight = s
     body.position = (start.x, start.z)
     body.angular_velocity = -start.wy
     if s.track is not None:
         s.track.append((start.t, start.x, start.y, start.z))
     _launch(s, body, start.x, start.y, start.z, start.vx, start.vy, start.vz)
-    step, handle = _cp.cpSpaceStep, space._space
+    step, handle, handle_body = _cp.cpSpaceStep, space._space, body._body
     try:
         space._locked = True  # as pymunk's Space.step does around each engine step
         while s.reason is None:
-            step(handle, s.dt)
+            if s.coast:
+                coast(s, body)
+                continue
+            h = s.dt
+            position, velocity = _cp_get_position(handle_body), _cp_get_velocity(handle_body)
+            vx, vz = velocity.x, velocity.y
+            x, z = position.x + (vx + 0.0) * h, position.y + (vz + 0.0) * h  # where the engine's drift puts it
+            left, bottom, right, top = s.leaf
+            if not (left <= x - _R and right >= x + _R and bottom <= z - _R and top >= z + _R):
+                s.leaf = leaf_box(x, z, vx, vz)  # the engine re-files the ball in its shape index this step
+            step(handle, h)
             if _raised:  # an exception inside the C callback (Ctrl-C, a bug) is raised here, where Python runs
                 raise _raised.pop()
             if s.pending:
@@ -168,7 +191,7 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
                 if s.t >= s.t_max:
                     if s.track is not None:
                         s.track.pop()  # the end takes the place of this step's row
-                    _finish(s, "timeout", 0.0, s.t, x, y, z, 0.0, 0.0, 0.0, vx, vy, vz)
+                    finish(s, "timeout", 0.0, s.t, x, y, z, 0.0, 0.0, 0.0, vx, vy, vz)
                 else:
                     _launch(s, body, x, y, z, vx, vy, vz)
     finally:
@@ -200,6 +223,7 @@ def _space(settings: PhysicsSettings) -> tuple[pymunk.Space, pymunk.Body, object
     if found is not None:
         return found
     space, body = build_space(settings, velocity_func=_air_step)
+    body.leaf = leaf_box(0.0, 0.0, 0.0, 0.0)  # filed when added, at rest at the origin
 
     def step(_body, _gravity, _damping, dt, body=body):
         try:
@@ -217,6 +241,8 @@ def _release(settings: PhysicsSettings, space: pymunk.Space, body: pymunk.Body, 
     for shape in list(body.shapes):  # removing the ball's shape drops its arbiters and cached impulses
         space.remove(shape)
         space.add(shape)
+    position, velocity = _cp.cpBodyGetPosition(body._body), _cp.cpBodyGetVelocity(body._body)
+    body.leaf = leaf_box(position.x, position.y, velocity.x, velocity.y)  # as the shape index files it again
     body.angle = 0.0
     body.flight = None
     spare = getattr(_spare, "spaces", None)
@@ -240,9 +266,11 @@ def _air_step(body: pymunk.Body, gravity: pymunk.Vec2d, damping: float, dt: floa
     s.t = t
     s.steps += 1
     if s.pending:  # a contact began in this step; fly() settles it after the step
+        s.clear = 0
         return
     position = _cp.cpBodyGetPosition(body._body)
     x, z = position.x, position.y
+    s.clear = s.clear + 1 if s.far(x, z) else 0
     y = s.y + s.cy * dt
     s.y = y
     cx, cz = s.cx, s.cz
@@ -254,7 +282,7 @@ def _air_step(body: pymunk.Body, gravity: pymunk.Vec2d, damping: float, dt: floa
     if z <= s.floor_z and cz < 0.0 and (z - s.floor_z) / cz > back:
         reason, back = "floor", (z - s.floor_z) / cz
     if reason is not None:
-        _finish(s, reason, min(back, dt), t, x, y, z, cx, s.cy, cz, s.ux, s.uy, s.uz)
+        finish(s, reason, min(back, dt), t, x, y, z, cx, s.cy, cz, s.ux, s.uy, s.uz)
         return
     if s.track is not None:
         s.track.append((t, x, y, z))
@@ -281,28 +309,10 @@ def _launch(s: FlightState, body: pymunk.Body, x: float, y: float, z: float, vx:
     reach = time_to_contact(s, x, y, z, vx, vy, vz, slack)
     h = fine if reach <= fine else reach if reach < coarse else coarse
     s.ux, s.uy, s.uz, cx, s.cy, cz = advance(vx, vy, vz, wx, wy, wz, h)
-    _cp_set_velocity(body._body, (cx, cz))
     s.cx, s.cz = cx, cz
     s.dt = h
-
-
-def _finish(s: FlightState, reason: str, back: float, t: float, x: float, y: float, z: float,
-            cx: float, cy: float, cz: float, vx: float, vy: float, vz: float) -> None:
-    """End the flight ``back`` seconds before t; (x, y, z) and v are the ball at t, c the last step's chord.
-
-    ``back`` comes from the straight chord; one Newton step on the integrated flight puts
-    the end on the hitting line or the floor to well below a micrometre.
-    """
-    for refine in (True, False):
-        vxe, vye, vze, mx, my, mz = advance(vx, vy, vz, s.wx, s.wy, s.wz, -back)
-        xe, ye, ze = x - mx * back, y - my * back, z - mz * back
-        if refine and reason == "hit_line" and vxe != 0.0:
-            back += (xe - s.stop_x) / vxe
-        elif refine and reason == "floor" and vze != 0.0:
-            back += (ze - s.floor_z) / vze
-        else:
-            break
-    s.end = (t - back, xe, ye, ze, vxe, vye, vze, s.wx, s.wy, s.wz)
-    s.reason = reason
-    if s.track is not None:
-        s.track.append((t - back, xe, ye, ze))
+    xe, ze = x + (cx + 0.0) * h, z + (cz + 0.0) * h  # where the engine's drift will put the ball
+    if COASTING and s.clear >= s.persistence and s.far(xe, ze) and s.filed(xe, ze):
+        s.coast, s.x, s.z = True, x, z  # nothing the engine would do in this step matters: fly() coasts it
+    else:
+        _cp_set_velocity(body._body, (cx, cz))
