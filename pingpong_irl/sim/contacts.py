@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk import lib as _cp
 
 from ..ballistics import MOMENT_OF_INERTIA_FACTOR
 from ..table import BALL_MASS, BALL_RADIUS, GRAVITY, HALF_LENGTH, HALF_WIDTH, NET_HEIGHT, NET_OVERHANG, TABLE_HEIGHT
@@ -268,31 +269,47 @@ def _touch(arbiter: pymunk.Arbiter, space: pymunk.Space, surface: Surface) -> No
 
 
 def _share_friction(arbiter: pymunk.Arbiter, space: pymunk.Space, surface: Surface) -> None:
-    """Give pymunk the in-plane share of the friction, μ·|u_t|/|u|, and keep the lateral share."""
+    """pymunk pre_solve callback: :func:`share_friction` (the engine installs that one directly)."""
     body = arbiter.shapes[0].body
-    s: FlightState = body.flight
-    nx, nz = arbiter.normal
-    vx, vz = body.velocity
-    w, r = body.angular_velocity, BALL_RADIUS
+    share_friction(arbiter._arbiter, body._body, body.flight, surface)
+
+
+def _lateral_friction(arbiter: pymunk.Arbiter, space: pymunk.Space, surface: Surface) -> None:
+    """pymunk post_solve callback: :func:`lateral_friction` (the engine installs that one directly)."""
+    body = arbiter.shapes[0].body
+    lateral_friction(arbiter._arbiter, body._body, body.flight, surface)
+
+
+# --- the same on chipmunk's own objects: they run at every step of a contact ----------------------
+
+def share_friction(arbiter, ball, s: FlightState, surface: Surface) -> None:
+    """Give pymunk the in-plane share of the friction, μ·|u_t|/|u|, and keep the lateral share.
+
+    ``arbiter`` and ``ball`` are chipmunk's (cffi pointers to the arbiter and the ball's body).
+    """
+    normal = _cp.cpArbiterGetNormal(arbiter)
+    nx, nz = normal.x, normal.y
+    velocity = _cp.cpBodyGetVelocity(ball)
+    vx, vz = velocity.x, velocity.y
+    w, r = _cp.cpBodyGetAngularVelocity(ball), BALL_RADIUS
     # Velocity of the contact point r·n in the plane, and its component across the normal.
     cx, cz = vx - w * r * nz, vz + w * r * nx
     in_plane = abs(cx * nz - cz * nx)
     lateral = abs(s.cy + r * (s.wz * nx - s.wx * nz))
     slip = math.hypot(in_plane, lateral)
     if slip > 0.0:
-        arbiter.friction = surface.friction * in_plane / slip
+        _cp.cpArbiterSetFriction(arbiter, surface.friction * in_plane / slip)
         s.lateral_share[surface.kind] = lateral / slip
     else:
         s.lateral_share[surface.kind] = 0.0
 
 
-def _lateral_friction(arbiter: pymunk.Arbiter, space: pymunk.Space, surface: Surface) -> None:
+def lateral_friction(arbiter, ball, s: FlightState, surface: Surface) -> None:
     """Apply Coulomb friction across the plane (vy, wx, wz) with pymunk's normal impulse; sync the state."""
-    body = arbiter.shapes[0].body
-    s: FlightState = body.flight
-    nx, nz = arbiter.normal
-    jx, jz = arbiter.total_impulse
-    normal_impulse = abs(jx * nx + jz * nz)
+    normal = _cp.cpArbiterGetNormal(arbiter)
+    nx, nz = normal.x, normal.y
+    impulse = _cp.cpArbiterTotalImpulse(arbiter)
+    normal_impulse = abs(impulse.x * nx + impulse.y * nz)
     r = BALL_RADIUS
     slip = s.cy + r * (s.wz * nx - s.wx * nz)
     limit = surface.friction * s.lateral_share.get(surface.kind, 1.0) * normal_impulse
@@ -302,9 +319,10 @@ def _lateral_friction(arbiter: pymunk.Arbiter, space: pymunk.Space, surface: Sur
     s.uy += j / BALL_MASS
     s.wx -= r * nz * j / MOMENT
     s.wz += r * nx * j / MOMENT
-    s.wy = -body.angular_velocity
+    s.wy = -_cp.cpBodyGetAngularVelocity(ball)
     if not s.pending:  # a lasting contact: carry pymunk's change of the chord over to the true velocity
-        vx, vz = body.velocity
+        velocity = _cp.cpBodyGetVelocity(ball)
+        vx, vz = velocity.x, velocity.y
         s.ux += vx - s.cx
         s.uz += vz - s.cz
         s.cx, s.cz = vx, vz

@@ -81,7 +81,16 @@ from ..errors import ScenarioError
 from ..table import BALL_RADIUS, GRAVITY
 from .air import advance
 from .coasting import coast, finish
-from .contacts import FlightState, build_space, leaf_box, overlaps, settle, time_to_contact
+from .contacts import (
+    FlightState,
+    build_space,
+    lateral_friction,
+    leaf_box,
+    overlaps,
+    settle,
+    share_friction,
+    time_to_contact,
+)
 from .state import BallState, PhysicsSettings
 
 _sqrt = math.sqrt
@@ -214,9 +223,11 @@ atexit.register(lambda: vars(_spare).clear())  # free them while pymunk's callba
 def _space(settings: PhysicsSettings) -> tuple[pymunk.Space, pymunk.Body, object]:
     """Give a clean engine space for ``settings``: this thread's idle one, or a new one.
 
-    The third value is the C velocity callback the ball's body steps with: :func:`_air_step`
-    bound to that body, called by chipmunk directly (pymunk's own dispatch, which looks the
-    body up and wraps gravity in a new vector at every step, costs a tenth of a step).
+    The third value holds the C callbacks chipmunk calls directly: the ball's velocity
+    callback (:func:`_air_step` bound to that body) and the pre- and post-solve friction
+    callbacks of every contact step (pymunk's own dispatch, which looks the body up and
+    wraps every vector in a new object, costs a tenth of an air step and a third of a
+    contact step).
     """
     spare = getattr(_spare, "spaces", None)
     found = spare.pop(settings, None) if spare else None  # taken out: a flight never shares its space
@@ -231,9 +242,27 @@ def _space(settings: PhysicsSettings) -> tuple[pymunk.Space, pymunk.Body, object
         except BaseException as exc:  # cffi cannot pass it on through chipmunk: the step loop raises it
             _raised.append(exc)
 
-    hook = _ffi.callback("cpBodyVelocityFunc", step)
-    _cp.cpBodySetVelocityUpdateFunc(body._body, hook)
-    return space, body, hook
+    hooks = [_ffi.callback("cpBodyVelocityFunc", step)]
+    _cp.cpBodySetVelocityUpdateFunc(body._body, hooks[0])
+    for handler in space._handlers.values():  # the friction callbacks of every contact step, likewise
+        surface = handler.data["pre_solve"]
+        for field, solve in (("preSolveFunc", share_friction), ("postSolveFunc", lateral_friction)):
+            hooks.append(_ffi.callback("cpCollisionPreSolveFunc", _solver_hook(solve, body, surface)))
+            setattr(handler._handler, field, hooks[-1])
+    return space, body, hooks
+
+
+def _solver_hook(solve: Callable, body: pymunk.Body, surface: object) -> Callable:
+    """Give a chipmunk pre- or post-solve callback running ``solve`` for the ball ``body`` on ``surface``."""
+    ball = body._body
+
+    def hook(arbiter, _space, _data):
+        try:
+            solve(arbiter, ball, body.flight, surface)
+        except BaseException as exc:  # as in the velocity callback: the step loop raises it
+            _raised.append(exc)
+
+    return hook
 
 
 def _release(settings: PhysicsSettings, space: pymunk.Space, body: pymunk.Body, hook: object) -> None:
