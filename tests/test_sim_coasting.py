@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pingpong_irl.sim import physics
+from pingpong_irl.sim import coasting, physics
 from pingpong_irl.sim.contacts import FlightState, overlaps
 from pingpong_irl.sim.physics import BallState, PhysicsSettings, fly
 from pingpong_irl.table import BALL_RADIUS as R
@@ -87,7 +87,8 @@ def test_a_double_contact_after_a_coast_keeps_the_engines_order():
 
 def test_the_shape_index_decides_that_order(monkeypatch):
     # Coasting that ignored when chipmunk re-files the ball in its shape index would swap the two contacts.
-    monkeypatch.setattr(physics, "leaf_box", lambda x, z, vx, vz: (-np.inf, -np.inf, np.inf, np.inf))
+    for module in (physics, coasting):
+        monkeypatch.setattr(module, "leaf_box", lambda x, z, vx, vz: (-np.inf, -np.inf, np.inf, np.inf))
     coasted, engine = both_ways(CORNER, None)
     assert [c.kind for c in coasted.contacts][:2] != [c.kind for c in engine.contacts][:2]
 

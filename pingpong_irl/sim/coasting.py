@@ -10,10 +10,13 @@ later:
   so chipmunk would find no contact, not even one it is told to ignore;
 * chipmunk holds no arbiter: the last ``persistence`` steps (its
   ``collision_persistence``, 3) ended clear, so every cached arbiter and impulse is gone;
-* the ball stays in its box in chipmunk's shape index (:func:`.contacts.leaf_box`): the
-  index re-files a ball that leaves it, and the moment of re-filing decides in which order
-  two contacts of one step (the net's foot and the table) are handled. Such a step is left
-  to the engine.
+* the ball's box in chipmunk's shape index (:func:`.contacts.leaf_box`) is kept as the
+  engine keeps it: the index re-files a ball whose own box leaves it, and the moment of
+  re-filing decides in which order two contacts of one step (the net's foot and the
+  table) are handled later. A coasted step that leaves the box re-files the ball itself
+  (``cpSpaceReindexShape`` with the step's end and chord, the same update the engine's
+  step makes); the first step after an engine step that would re-file is left to the
+  engine.
 
 The body's angle, which the engine also advances, is not kept: no contact of a round ball
 centred on its body uses it. The float operations are those of ``physics._air_step``,
@@ -33,12 +36,13 @@ from pymunk._chipmunk import lib as _cp
 from ..ballistics import DRAG_FACTOR, MAGNUS_FACTOR
 from ..table import BALL_RADIUS, GRAVITY
 from .air import advance
-from .contacts import FlightState
+from .contacts import FlightState, leaf_box
 
 __all__ = ["coast", "finish"]
 
 _sqrt = math.sqrt
 _cp_set_position, _cp_set_velocity = _cp.cpBodySetPosition, _cp.cpBodySetVelocity
+_cp_reindex = _cp.cpSpaceReindexShape
 
 
 def coast(s: FlightState, body: pymunk.Body) -> None:
@@ -55,6 +59,7 @@ def coast(s: FlightState, body: pymunk.Body) -> None:
     nx0, nx1, nz0, nz1, n_half = s.net_box
     fx0, fx1, fz0, fz1, gx0, gx1, gz0, gz1 = s.far_box
     leaf_left, leaf_bottom, leaf_right, leaf_top = s.leaf
+    handle, (space, shape) = body._body, s.index
     r = BALL_RADIUS
     armed, stop_x, stop_sign, t_max, floor_z, track = s.armed, s.stop_x, s.stop_sign, s.t_max, s.floor_z, s.track
     t, y, steps, h = s.t, s.y, s.steps, s.dt
@@ -76,8 +81,7 @@ def coast(s: FlightState, body: pymunk.Body) -> None:
         if reason is not None:
             s.t, s.y, s.steps, s.coast = t, y, steps, False
             finish(s, reason, min(back, h), t, x, y, z, cx, cy, cz, vx, vy, vz)
-            handle = body._body  # the body as the engine would have left it, for the index to file it again
-            _cp_set_position(handle, (x, z))
+            _cp_set_position(handle, (x, z))  # the body as the engine would have left it, for the index to file
             _cp_set_velocity(handle, (cx, cz))
             return
         if track is not None:
@@ -139,13 +143,18 @@ def coast(s: FlightState, body: pymunk.Body) -> None:
         vx, vy, vz = (vx + sixth * (ax1 + 2.0 * (ax2 + ax3) + ax4), vy + sixth * (ay1 + 2.0 * (ay2 + ay3) + ay4),
                       vz + sixth * (az1 + 2.0 * (az2 + az3) + az4))
         xe, ze = x + (cx + 0.0) * h, z + (cz + 0.0) * h
-        if not ((xe < fx0 or xe > fx1 or ze < fz0 or ze > fz1) and (xe < gx0 or xe > gx1 or ze < gz0 or ze > gz1)
-                and leaf_left <= xe - r and leaf_right >= xe + r and leaf_bottom <= ze - r and leaf_top >= ze + r):
-            break  # this step may touch, or the engine re-files the ball in its shape index: the engine takes it
+        if not ((xe < fx0 or xe > fx1 or ze < fz0 or ze > fz1) and (xe < gx0 or xe > gx1 or ze < gz0 or ze > gz1)):
+            break  # this step may touch: the engine takes it
+        if not (leaf_left <= xe - r and leaf_right >= xe + r and leaf_bottom <= ze - r and leaf_top >= ze + r):
+            # The engine's step would re-file the ball in its shape index, at its end with its chord: so does this.
+            _cp_set_position(handle, (xe, ze))
+            _cp_set_velocity(handle, (cx, cz))
+            _cp_reindex(space, shape)
+            s.leaf = leaf_box(xe, ze, cx, cz)
+            leaf_left, leaf_bottom, leaf_right, leaf_top = s.leaf
         x, z = xe, ze
     s.t, s.y, s.steps, s.dt, s.coast = t, y, steps, h, False
     s.cx, s.cy, s.cz, s.ux, s.uy, s.uz = cx, cy, cz, vx, vy, vz
-    handle = body._body
     _cp_set_position(handle, (x, z))
     _cp_set_velocity(handle, (cx, cz))
 

@@ -172,6 +172,7 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
     space, body, hook = _space(settings)
     s.persistence = s.clear = space.collision_persistence  # a fresh or reset space holds no arbiter
     s.leaf = body.leaf
+    s.index = (space._space, next(iter(body.shapes))._shape)
     body.flight = s
     body.position = (start.x, start.z)
     body.angular_velocity = -start.wy
