@@ -5,7 +5,9 @@ Prints JSON:
 * ``planning``: end-to-end strokes per CPU second of one process (rallies between two
   players of horizon H, everything included: planning, physics, footwork, the table);
 * ``physics_only``: the same run's H = 3 strokes flown again by the engine alone (hit to
-  the receiver's stance line), strokes per CPU second;
+  the receiver's stance line), strokes per CPU second, with coasting (open-air steps flown
+  in Python alone, the default) and with every step in the engine, and whether both give
+  the same flights;
 * ``bare_pymunk``: the bare pymunk step rate for those flights' own step schedules, the
   ceiling any pymunk engine could reach;
 * ``parallel``: wall-clock speed-up of ``n_jobs=2`` over one process on the same scenario,
@@ -34,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from pingpong_irl.ballistics import launch_table
-from pingpong_irl.sim import BallState, PhysicsSettings, fly, parse_scenario, simulate
+from pingpong_irl.sim import BallState, PhysicsSettings, fly, parse_scenario, physics, simulate
 from pingpong_irl.table import HALF_LENGTH
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -107,13 +109,26 @@ def physics_only(strokes) -> dict:
     starts = [BallState(0.0, r.hit_x, r.hit_y, r.hit_z, r.vx, r.vy, r.vz, r.spin_x, r.spin_y, r.spin_z)
               for r in strokes.itertuples()]
     lines = [-np.sign(s.x) * (HALF_LENGTH + 0.6) for s in starts]
-    begin = time.process_time()
-    flights = [fly(s, line, settings=settings, record=True) for s, line in zip(starts, lines, strict=True)]
-    engine = time.process_time() - begin
+    seconds: dict[bool, list[float]] = {True: [], False: []}
+    flown: dict[bool, list] = {}
+    try:
+        for coasting in (True, False, True, False):  # alternated, best of two each
+            physics.COASTING = coasting
+            begin = time.process_time()
+            flown[coasting] = [fly(s, line, settings=settings, record=True)
+                               for s, line in zip(starts, lines, strict=True)]
+            seconds[coasting].append(time.process_time() - begin)
+    finally:
+        physics.COASTING = True
+    engine = min(seconds[True])
+    flights = flown[True]
     schedules = [np.diff(f.track[:, 0]) for f in flights]
     bare = bare_seconds(starts, schedules, settings)
     steps = sum(len(s) for s in schedules)
     return {"strokes_per_s": round(len(starts) / engine), "steps_per_flight": round(steps / len(starts), 1),
+            "every_step_in_engine_strokes_per_s": round(len(starts) / min(seconds[False])),
+            "coasting_speedup": round(min(seconds[False]) / engine, 2),
+            "coasted_flights_identical": all(a == b for a, b in zip(flown[True], flown[False], strict=True)),
             "bare_pymunk_steps_per_s": round(steps / bare), "bare_pymunk_flights_per_s": round(len(starts) / bare)}
 
 
