@@ -110,3 +110,27 @@ def test_receptions_of_many_receivers_at_once_equal_one_by_one():
     assert len({float(r.margin) for r in together}) == len(reaches)
     for reach, met in zip(reaches, together, strict=True):
         assert met == receptions([reach])[0]
+
+
+def test_players_alike_but_for_their_id_are_decided_together_as_they_are_alone(monkeypatch):
+    from dataclasses import replace
+
+    from pingpong_irl.sim import deciding
+
+    a, b = _players()
+    twin = replace(a, id="a2")
+    assert deciding._planning_key(twin) == deciding._planning_key(a)
+    assert deciding._planning_key(replace(a, weights={**a.weights, "won": 2.0})) != deciding._planning_key(a)
+
+    def args(rally):
+        server = a if rally % 2 else twin
+        return (server, b, -1.0, np.random.default_rng([5, rally]))
+
+    sizes = []
+    group = deciding._decide_group
+    monkeypatch.setattr(deciding, "_decide_group", lambda g, n: (sizes.append(len(g)), group(g, n))[1])
+    together = play_together([rally_game(*args(r), **OPTIONS) for r in range(6)], (4,))
+    assert sizes[0] == 6  # the first serves of a and of its twin in one group
+    alone = [play_rally(*args(r), n_lookahead=(4,), **OPTIONS) for r in range(6)]
+    for one, other in zip(alone, together, strict=True):
+        pd.testing.assert_frame_equal(pd.DataFrame(one.rows), pd.DataFrame(other.rows), check_exact=True)

@@ -3,7 +3,8 @@
 A rally (:func:`pingpong_irl.sim.rally.rally_game`) stops at each shot with a
 :class:`Decision` whose random draws are already made from the rally's own stream. The
 planner values the candidates of every waiting rally with the same hitter, receiver and
-candidate count in one call on (rallies, candidates) arrays, then draws each rally's shot
+candidate count in one call on (rallies, candidates) arrays (players count as the same when
+all the planner reads of them, everything but the id, is equal), then draws each rally's shot
 from that rally's stream. Every planner operation is elementwise along the rallies or a
 reduction along the candidates, so each rally's values are the same as when it is decided
 alone, bit for bit, and the strokes do not depend on which rallies are decided together;
@@ -129,15 +130,23 @@ def launch_aims(aims: list[Aim]) -> list[ShotLaunch]:
 def decide(decisions: list[Decision], n_lookahead: tuple[int, ...]) -> list[Choice]:
     """Give the chosen shot of every decision, in order, valuing alike decisions in one call each."""
     groups: dict[tuple, list[int]] = {}
+    keys: dict[int, tuple] = {}
     for i, d in enumerate(decisions):
         count = len(d.shots.speed) if d.shots is not None else len(d.targets[0])
-        groups.setdefault((id(d.hitter), id(d.receiver), d.shots is None, count), []).append(i)
+        hitter, receiver = (keys.setdefault(id(p), _planning_key(p)) for p in (d.hitter, d.receiver))
+        groups.setdefault((hitter, receiver, d.shots is None, count), []).append(i)
     choices: list[Choice | None] = [None] * len(decisions)
     for members in groups.values():
         group = [decisions[i] for i in members]
         for i, choice in zip(members, _decide_group(group, n_lookahead), strict=True):
             choices[i] = choice
     return choices
+
+
+def _planning_key(profile: PlayerProfile) -> tuple:
+    """Give what the planner reads of a profile (all but its id): players alike in it are decided together."""
+    return tuple((name, tuple(sorted(value.items())) if name == "weights" else value)
+                 for name, value in vars(profile).items() if name != "id")
 
 
 def _decide_group(group: list[Decision], n_lookahead: tuple[int, ...]) -> list[Choice]:
