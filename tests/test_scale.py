@@ -15,8 +15,9 @@ from pingpong_irl.testing.toy import TOY_FEATURES, boltzmann_toy
 from pingpong_irl.windows import rally_codes
 
 
-@pytest.mark.parametrize("seed", [0, 1])
-def test_working_set_soft_margin_reaches_the_whole_programs_optimum(monkeypatch, seed):
+@pytest.mark.parametrize(("seed", "part_rows"), [(0, 800), (1, 800), (2, 150)])
+def test_working_set_soft_margin_reaches_the_whole_programs_optimum(monkeypatch, seed, part_rows):
+    """From a small part's optimum (150 rows: a poor start, the trust region must hold the steps back)."""
     rng = np.random.default_rng(seed)
     direction = rng.normal(size=5)
     differences = rng.normal(size=(6000, 5)) + 0.3 * direction  # many rows on each side of the kink
@@ -24,7 +25,7 @@ def test_working_set_soft_margin_reaches_the_whole_programs_optimum(monkeypatch,
     whole = margins.soft_margin(differences, names, ("CLARABEL", "SCS"), "test")
     rounds = []
     original = margins._soft_program
-    monkeypatch.setattr(margins, "WORKING_SET_ROWS", 800)
+    monkeypatch.setattr(margins, "WORKING_SET_ROWS", part_rows)
     monkeypatch.setattr(margins, "_soft_program", lambda rows, *a: rounds.append(len(rows)) or original(rows, *a))
     part = margins.soft_margin(differences, names, ("CLARABEL", "SCS"), "test")
     assert len(rounds) >= 2 and max(rounds) < len(differences)  # solved on parts, never whole

@@ -22,9 +22,9 @@ OUTCOME_FEATURES = ("won", "lost")
 WORKING_SET_ROWS = 20000
 """Rows up to which the soft-margin program is solved whole; beyond, on a working set (:func:`soft_margin`) started
 from the optimum of an evenly spaced part of about this many rows."""
-WORKING_SET_BAND = 0.02
+WORKING_SET_BAND = 0.005
 """Rows whose hinge argument 1 − w·d lies within this of its kink at the current weights stay in the working set."""
-WORKING_SET_ROUNDS = 8
+WORKING_SET_ROUNDS = 30
 """Most working-set rounds before the whole program is solved."""
 
 
@@ -37,12 +37,16 @@ def soft_margin(differences: np.ndarray, names, solvers, what: str) -> tuple[np.
 
     Beyond :data:`WORKING_SET_ROWS` rows the same optimum is found on a working set, since a
     conic solver's cost grows faster than its rows: the rows near their kink at the current
-    weights (and every row that changed side before) keep their hinge, the rows far on the
+    weights (and those that crossed it in the last step) keep their hinge, the rows far on the
     violated side enter as one linear term (their summed 1 − w·d), those far on the satisfied
     side drop out. That objective is a lower bound of the whole one, equal to it where every
-    row is on its assumed side, so a solution at which no row changed side is the whole
-    program's optimum; otherwise the set is drawn again around the new weights, and after
-    :data:`WORKING_SET_ROUNDS` rounds the whole program is solved.
+    row is on its assumed side. Each step is also kept within a trust region around the
+    current weights, since the dropped rows no longer hold the weights back: a box whose
+    half-width halves when the whole objective shows under a quarter of the fall the model
+    promised and doubles when it binds and shows over three quarters; a step is taken when
+    the whole objective falls. A solution inside the trust region at which no row crossed is the
+    whole program's optimum (a lower bound met at a local minimum of a convex function);
+    after :data:`WORKING_SET_ROUNDS` rounds without one the whole program is solved.
     """
     names = list(names)
     style = np.flatnonzero(~np.isin(np.asarray(names, dtype=object), OUTCOME_FEATURES))
@@ -56,33 +60,50 @@ def soft_margin(differences: np.ndarray, names, solvers, what: str) -> tuple[np.
     # The free weights are boxed in the parts (a linear term alone would leave them unbounded); an optimum inside
     # the box is the whole program's too (convexity), one on its edge widens it.
     box = 10.0 * (1.0 + np.abs(weights[free]).max(initial=0.0))
-    moved = np.zeros(n, dtype=bool)
+    argument = 1.0 - differences @ weights
+    value = float(np.maximum(argument, 0.0).sum()) / n
+    radius = 2.0 * WORKING_SET_BAND
+    crossed_before = np.zeros(n, dtype=bool)
     for _ in range(WORKING_SET_ROUNDS):
-        argument = 1.0 - differences @ weights
-        kept = (np.abs(argument) < WORKING_SET_BAND) | moved
+        kept = (np.abs(argument) < WORKING_SET_BAND) | crossed_before
         violated = ~kept & (argument > 0)
-        weights, solver, status, objective = _soft_program(differences[kept], differences[violated].sum(axis=0),
-                                                           float(violated.sum()), n, style, solvers, what,
-                                                           (free, box))
-        argument = 1.0 - differences @ weights
-        moved |= ~kept & ((violated & (argument < 0)) | (~violated & (argument > 0)))
-        inside = np.abs(weights[free]).max(initial=0.0) < box * (1.0 - 1e-6)
-        if inside and not (moved & ~kept).any():
-            return weights, solver, status, objective
+        candidate, solver, status, objective = _soft_program(
+            differences[kept], differences[violated].sum(axis=0), float(violated.sum()), n, style, solvers, what,
+            (free, box), (weights, radius))
+        moved = 1.0 - differences @ candidate
+        crossed = ~kept & ((violated & (moved < 0)) | (~violated & (moved > 0)))
+        binding = np.abs(candidate - weights).max(initial=0.0) >= radius * (1.0 - 1e-3)  # solvers stop just inside
+        inside = np.abs(candidate[free]).max(initial=0.0) < box * (1.0 - 1e-3)
+        if inside and not binding and not crossed.any():
+            return candidate, solver, status, objective
+        candidate_value = float(np.maximum(moved, 0.0).sum()) / n
+        # The model equals the whole objective at the current weights, so value − objective is the fall it promises.
+        shown = (value - candidate_value) / max(value - objective, 1e-12 * max(value, 1.0))
+        if candidate_value <= value:
+            weights, value, argument, crossed_before = candidate, candidate_value, moved, crossed
+        else:
+            crossed_before = crossed_before | crossed
+        if shown < 0.25:
+            radius /= 2.0
+        elif shown > 0.75 and binding:
+            radius *= 2.0
         box = box if inside else 10.0 * box
     return _soft_program(differences, np.zeros(differences.shape[1]), 0.0, n, style, solvers, what)
 
 
 def _soft_program(rows: np.ndarray, linear: np.ndarray, constant: float, n: int, style: np.ndarray, solvers,
-                  what: str, box=None) -> tuple[np.ndarray, str, str, float]:
+                  what: str, box=None, trust=None) -> tuple[np.ndarray, str, str, float]:
     """Minimise (Σ_rows max(0, 1 − w·d) + constant − linear·w) / n, ‖w_style‖₁ ≤ 1; give (w, solver, status, value).
 
-    ``box`` (columns, bound) bounds those weights' magnitudes too.
+    ``box`` (columns, bound) bounds those weights' magnitudes too; ``trust`` (centre, half-width) keeps every weight
+    within that of the centre.
     """
     w = cp.Variable(rows.shape[1])
     constraints = [cp.norm1(w[style]) <= 1] if len(style) else []
     if box is not None and len(box[0]):
         constraints.append(cp.abs(w[box[0]]) <= box[1])
+    if trust is not None:
+        constraints.append(cp.abs(w - trust[0]) <= trust[1])
     objective = cp.sum(cp.pos(1 - rows @ w)) if len(rows) else 0
     program = cp.Problem(cp.Minimize((objective + constant - linear @ w) / n), constraints)
     solver, status = solve_program(program, solvers, what)
