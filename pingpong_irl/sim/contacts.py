@@ -74,7 +74,7 @@ class FlightState:
     __slots__ = ("t", "y", "ux", "uy", "uz", "cx", "cy", "cz", "wx", "wy", "wz", "dt", "steps", "pending",
                  "lateral_share", "contacts", "track", "reason", "end", "armed", "stop_x", "stop_sign", "meet", "t_max",
                  "floor_z", "fine", "coarse", "max_travel", "table_box", "net_box", "x", "z", "clear", "coast",
-                 "persistence", "far_box", "leaf", "index")
+                 "persistence", "far_box", "leaf", "index", "solved")
 
     def __init__(self, settings: PhysicsSettings, start: BallState, stop_x: float | None, record: bool,
                  meet: Callable | None = None) -> None:
@@ -114,6 +114,7 @@ class FlightState:
 
         self.leaf = (0.0, 0.0, 0.0, 0.0)  # the engine's box for the ball in its shape index (leaf_box); set by fly()
         self.index: tuple = ()  # chipmunk's space and ball shape, to re-file the ball in the index; set by fly()
+        self.solved: list[tuple] = []  # (arbiter, surface) solved in this engine step, for lateral_friction after it
 
     def far(self, x: float, z: float) -> bool:
         """Tell whether a ball centred at (x, z) in the plane is clear of the table and the net, whatever its y."""

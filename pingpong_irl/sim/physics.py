@@ -196,6 +196,10 @@ def fly(start: BallState, stop_x: float | None = None, *, settings: PhysicsSetti
             step(handle, h)
             if _raised:  # an exception inside the C callback (Ctrl-C, a bug) is raised here, where Python runs
                 raise _raised.pop()
+            if s.solved:  # the contacts chipmunk solved in this step, as its post-solve callback would have
+                for arbiter, surface in s.solved:
+                    lateral_friction(arbiter, handle_body, s, surface)
+                s.solved.clear()
             if s.pending:
                 x, y, z, vx, vy, vz = settle(s, body)
                 if s.t >= s.t_max:
@@ -246,20 +250,29 @@ def _space(settings: PhysicsSettings) -> tuple[pymunk.Space, pymunk.Body, object
     hooks = [_ffi.callback("cpBodyVelocityFunc", step)]
     _cp.cpBodySetVelocityUpdateFunc(body._body, hooks[0])
     for handler in space._handlers.values():  # the friction callbacks of every contact step, likewise
-        surface = handler.data["pre_solve"]
-        for field, solve in (("preSolveFunc", share_friction), ("postSolveFunc", lateral_friction)):
-            hooks.append(_ffi.callback("cpCollisionPreSolveFunc", _solver_hook(solve, body, surface)))
-            setattr(handler._handler, field, hooks[-1])
+        hooks.append(_ffi.callback("cpCollisionPreSolveFunc", _pre_solve_hook(body, handler.data["pre_solve"])))
+        handler._handler.preSolveFunc = hooks[-1]
+        handler._handler.postSolveFunc = _ffi.addressof(_cp, "DoNothing")  # fly() runs it after the step
     return space, body, hooks
 
 
-def _solver_hook(solve: Callable, body: pymunk.Body, surface: object) -> Callable:
-    """Give a chipmunk pre- or post-solve callback running ``solve`` for the ball ``body`` on ``surface``."""
+def _pre_solve_hook(body: pymunk.Body, surface: object) -> Callable:
+    """Give the chipmunk pre-solve callback of the ball ``body`` on ``surface``: :func:`.contacts.share_friction`.
+
+    It files the arbiters chipmunk goes on to solve (those it processes; it pre-solves the
+    ignored ones too, and post-solves only these), so that the step loop applies
+    :func:`.contacts.lateral_friction` to them, in the same order, once the step is over:
+    nothing runs between chipmunk's post-solve and the end of its step, so the values are
+    those a post-solve callback would see, without a third callback into Python per step.
+    """
     ball = body._body
 
     def hook(arbiter, _space, _data):
         try:
-            solve(arbiter, ball, body.flight, surface)
+            s = body.flight
+            share_friction(arbiter, ball, s, surface)
+            if _cp.cpArbiterGetProcessCollision(arbiter):
+                s.solved.append((arbiter, surface))
         except BaseException as exc:  # as in the velocity callback: the step loop raises it
             _raised.append(exc)
 
