@@ -210,6 +210,10 @@ def slots(results: Path) -> dict[str, str]:
         physics = speed.get("physics_only", {})
         out["physics_rate"] = str(physics.get("strokes_per_s", "(not measured)"))
         out["bare_rate"] = str(physics.get("bare_pymunk_flights_per_s", "(not measured)"))
+        out["every_step_rate"] = str(physics.get("every_step_in_engine_strokes_per_s", "(not measured)"))
+        out["coasting_speedup"] = str(physics.get("coasting_speedup", "(not measured)"))
+        same = physics.get("coasted_flights_identical")
+        out["coasting_identical"] = "(not checked)" if same is None else "yes" if same else "**no**"
         recorded = speed.get("same_strokes_as_recorded")
         out["recorded"] = ("(not checked)" if recorded is None else "yes, all "
                            f"{len(recorded)}" if all(recorded.values()) else
