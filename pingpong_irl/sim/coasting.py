@@ -15,15 +15,16 @@ later:
   re-filing decides in which order two contacts of one step (the net's foot and the
   table) are handled later. A coasted step that leaves the box re-files the ball itself
   (``cpSpaceReindexShape`` with the step's end and chord, the same update the engine's
-  step makes); the first step after an engine step that would re-file is left to the
-  engine.
+  step makes).
 
 The body's angle, which the engine also advances, is not kept: no contact of a round ball
 centred on its body uses it. The float operations are those of ``physics._air_step``,
 ``physics._launch``, :func:`.air.advance` and :func:`.contacts.time_to_contact`, in the
 same order (the flight's constants hoisted, which does not change a result), so a
 coasted flight equals the engine's flight bit for bit, track and step count included
-(``tests/test_sim_coasting.py``).
+(``tests/test_sim_coasting.py``). These rules follow chipmunk as pymunk 7 builds it; an
+engine that kept arbiters or filed shapes otherwise would fail those tests, and
+``physics.COASTING = False`` gives every step back to the engine.
 """
 
 from __future__ import annotations
@@ -65,6 +66,8 @@ def coast(s: FlightState, body: pymunk.Body) -> None:
     t, y, steps, h = s.t, s.y, s.steps, s.dt
     cx, cy, cz, vx, vy, vz = s.cx, s.cy, s.cz, s.ux, s.uy, s.uz
     x, z = s.x + (cx + 0.0) * h, s.z + (cz + 0.0) * h  # the engine's drift
+    if not (leaf_left <= x - r and leaf_right >= x + r and leaf_bottom <= z - r and leaf_top >= z + r):
+        leaf_left, leaf_bottom, leaf_right, leaf_top = _refile(s, handle, space, shape, x, z, cx, cz)
     inf = math.inf
     while True:
         # The step's end, as _air_step sees it.
@@ -146,17 +149,24 @@ def coast(s: FlightState, body: pymunk.Body) -> None:
         if not ((xe < fx0 or xe > fx1 or ze < fz0 or ze > fz1) and (xe < gx0 or xe > gx1 or ze < gz0 or ze > gz1)):
             break  # this step may touch: the engine takes it
         if not (leaf_left <= xe - r and leaf_right >= xe + r and leaf_bottom <= ze - r and leaf_top >= ze + r):
-            # The engine's step would re-file the ball in its shape index, at its end with its chord: so does this.
-            _cp_set_position(handle, (xe, ze))
-            _cp_set_velocity(handle, (cx, cz))
-            _cp_reindex(space, shape)
-            s.leaf = leaf_box(xe, ze, cx, cz)
-            leaf_left, leaf_bottom, leaf_right, leaf_top = s.leaf
+            leaf_left, leaf_bottom, leaf_right, leaf_top = _refile(s, handle, space, shape, xe, ze, cx, cz)
         x, z = xe, ze
     s.t, s.y, s.steps, s.dt, s.coast = t, y, steps, h, False
     s.cx, s.cy, s.cz, s.ux, s.uy, s.uz = cx, cy, cz, vx, vy, vz
     _cp_set_position(handle, (x, z))
     _cp_set_velocity(handle, (cx, cz))
+
+
+def _refile(s: FlightState, body, space, shape, x: float, z: float, cx: float, cz: float) -> tuple:
+    """Re-file the ball in chipmunk's shape index as an engine step ending at (x, z) with chord (cx, cz) does.
+
+    Gives the ball's new box there; ``body``, ``space`` and ``shape`` are chipmunk's (cffi pointers).
+    """
+    _cp_set_position(body, (x, z))
+    _cp_set_velocity(body, (cx, cz))
+    _cp_reindex(space, shape)
+    s.leaf = leaf_box(x, z, cx, cz)
+    return s.leaf
 
 
 def finish(s: FlightState, reason: str, back: float, t: float, x: float, y: float, z: float,

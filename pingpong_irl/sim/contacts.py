@@ -111,7 +111,6 @@ class FlightState:
         m = FAR_MARGIN
         self.far_box = (self.table_box[0] - m, self.table_box[1] + m, self.table_box[2] - m, self.table_box[3] + m,
                         self.net_box[0] - m, self.net_box[1] + m, self.net_box[2] - m, self.net_box[3] + m)
-
         self.leaf = (0.0, 0.0, 0.0, 0.0)  # the engine's box for the ball in its shape index (leaf_box); set by fly()
         self.index: tuple = ()  # chipmunk's space and ball shape, to re-file the ball in the index; set by fly()
         self.solved: list[tuple] = []  # (arbiter, surface) solved in this engine step, for lateral_friction after it
@@ -120,12 +119,6 @@ class FlightState:
         """Tell whether a ball centred at (x, z) in the plane is clear of the table and the net, whatever its y."""
         tx0, tx1, tz0, tz1, nx0, nx1, nz0, nz1 = self.far_box
         return (x < tx0 or x > tx1 or z < tz0 or z > tz1) and (x < nx0 or x > nx1 or z < nz0 or z > nz1)
-
-    def filed(self, x: float, z: float) -> bool:
-        """Tell whether a ball centred at (x, z) is still inside its box in the engine's shape index (``leaf``)."""
-        left, bottom, right, top = self.leaf
-        r = BALL_RADIUS
-        return left <= x - r and right >= x + r and bottom <= z - r and top >= z + r
 
 
 def build_space(settings: PhysicsSettings, velocity_func: Callable | None = None) -> tuple[pymunk.Space, pymunk.Body]:

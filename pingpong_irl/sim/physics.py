@@ -355,7 +355,7 @@ def _launch(s: FlightState, body: pymunk.Body, x: float, y: float, z: float, vx:
     s.cx, s.cz = cx, cz
     s.dt = h
     xe, ze = x + (cx + 0.0) * h, z + (cz + 0.0) * h  # where the engine's drift will put the ball
-    if COASTING and s.clear >= s.persistence and s.far(xe, ze) and s.filed(xe, ze):
+    if COASTING and s.clear >= s.persistence and s.far(xe, ze):
         s.coast, s.x, s.z = True, x, z  # nothing the engine would do in this step matters: fly() coasts it
     else:
         _cp_set_velocity(body._body, (cx, cz))
