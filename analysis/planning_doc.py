@@ -205,7 +205,7 @@ def slots(results: Path) -> dict[str, str]:
         out["determinism"] = ("identical" if p["same_output_for_1_and_2_jobs"] else "**different**") + \
             f" ({p['strokes']} strokes, SHA-256 of the table {p['output_sha256']['1']})"
         out["speed_command"] = f"python benchmarks/simulate.py --rallies {speed['rallies_per_run']}" + (
-            " --baseline DIR" if "baseline" in speed else "")
+            f" --baseline DIR --rounds {speed['baseline']['rounds']}" if "baseline" in speed else "")
         out["parallel_wall"], out["serial_wall"] = str(p["two_processes_s"]), str(p["one_process_s"])
         physics = speed.get("physics_only", {})
         out["physics_rate"] = str(physics.get("strokes_per_s", "(not measured)"))
@@ -223,8 +223,11 @@ def slots(results: Path) -> dict[str, str]:
             f"Against the previous code in the same run (`--baseline`, fresh processes in alternation, best of "
             f"{base['rounds']}): {' / '.join(str(base['rates_baseline'][f'H{h}']) for h in (1, 2, 3))} before, "
             f"{' / '.join(str(base['rates_current'][f'H{h}']) for h in (1, 2, 3))} now, "
-            f"{' / '.join(str(base['ratio'][f'H{h}']) for h in (1, 2, 3))}× at H = 1 / 2 / 3; strokes "
-            + ("identical." if base["same_strokes"] else "**different**."))
+            f"{' / '.join(str(base['ratio'][f'H{h}']) for h in (1, 2, 3))}× at H = 1 / 2 / 3"
+            + (" (median of the rounds' ratios "
+               f"{' / '.join(str(base['median_ratio_of_rounds'][f'H{h}']) for h in (1, 2, 3))}×)"
+               if "median_ratio_of_rounds" in base else "")
+            + "; strokes " + ("identical." if base["same_strokes"] else "**different**."))
     if study is not None:
         test = study["rates"]["horizon_test"]["overall"]
         full = study["rates"]["full"]["overall"]

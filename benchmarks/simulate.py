@@ -15,10 +15,11 @@ Prints JSON:
 * ``same_strokes_as_recorded``: every shipped scenario still gives its recorded strokes
   (the content hashes of ``tests/golden_simulations.json``);
 * ``baseline`` (with ``--baseline DIR``, a checkout of other code): the same per-core rates of
-  both codes, measured in alternation in fresh processes, their ratio, and whether their
+  both codes, measured in alternation in fresh processes (best of ``--rounds``), their ratio,
+  the median of each round's ratio (steadier on a shared machine), and whether their
   strokes are identical.
 
-    python benchmarks/simulate.py [--rallies 60] [--parallel-rallies 600] [--baseline DIR]
+    python benchmarks/simulate.py [--rallies 60] [--parallel-rallies 600] [--baseline DIR [--rounds 2]]
 """
 
 from __future__ import annotations
@@ -87,8 +88,11 @@ def against_baseline(directory: str, rallies: int, rounds: int = 2) -> dict:
                                   capture_output=True, text=True, check=True)
             runs[name].append(json.loads(done.stdout))
     best = {name: {h: max(r[h]["strokes_per_s"] for r in found) for h in found[0]} for name, found in runs.items()}
+    paired = {h: [c[h]["strokes_per_s"] / b[h]["strokes_per_s"] for c, b in zip(runs["current"], runs["baseline"],
+                                                                               strict=True)] for h in best["current"]}
     return {"rates_current": best["current"], "rates_baseline": best["baseline"],
             "ratio": {h: round(best["current"][h] / best["baseline"][h], 2) for h in best["current"]},
+            "median_ratio_of_rounds": {h: round(float(np.median(r)), 2) for h, r in paired.items()},
             "same_strokes": all(runs["current"][0][h]["hash"] == runs["baseline"][0][h]["hash"]
                                 for h in runs["current"][0]),
             "rounds": rounds, "best_of_rounds": True}
@@ -155,6 +159,7 @@ def main() -> None:
     parser.add_argument("--rallies", type=int, default=60)
     parser.add_argument("--parallel-rallies", type=int, default=600)
     parser.add_argument("--baseline", help="a checkout of other code to compare with (its rates and strokes)")
+    parser.add_argument("--rounds", type=int, default=2, help="alternating rounds against the baseline")
     parser.add_argument("--rates-only", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     launch_table()  # built once per process (about 3 s); not part of any rate
@@ -172,7 +177,7 @@ def main() -> None:
         "physics_only": physics_only(strokes),
         "parallel": parallel_speedup(args.parallel_rallies),
         "same_strokes_as_recorded": recorded_scenarios(),
-        **({"baseline": against_baseline(args.baseline, args.rallies)} if args.baseline else {}),
+        **({"baseline": against_baseline(args.baseline, args.rallies, args.rounds)} if args.baseline else {}),
         "target_h3_strokes_per_s": TARGET_H3,
         "meets_target": bool(rates["H3"] >= TARGET_H3),
         "cpus": os.cpu_count(),
