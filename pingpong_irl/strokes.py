@@ -250,7 +250,7 @@ def _read_csv(path: Path) -> pd.DataFrame:
                 raise StrokeTableError(f"{path}: the header is one field holding {sep!r}; expected fields "
                                        f"separated by ',', not {sep!r}.")
     if not text.endswith(("\n", "\r")) and len(frame):
-        last = next(csv.reader([text.rsplit("\n", 1)[-1]]), [])
+        last = next(csv.reader([text.splitlines()[-1]]), [])  # splitlines: a lone "\r" ends a line too
         if len(last) < len(frame.columns):
             raise StrokeTableError(f"{path}: appears truncated: its last line (line {len(frame) + 1}) has "
                                    f"{len(last)} of {len(frame.columns)} fields and no line end; expected a "

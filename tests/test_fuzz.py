@@ -9,7 +9,7 @@ import json
 import tempfile
 from pathlib import Path
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from pingpong_irl import LoaderError, ScenarioError, StrokeTableError
@@ -128,6 +128,7 @@ def test_any_csv_rows_read_or_raise_the_stroke_table_error(rows, header):
 
 @FUZZ
 @given(st.binary(max_size=1500))
+@example(b"\x00\r\x00")  # a lone carriage return before an unterminated last line
 def test_any_bytes_read_or_raise_the_stroke_table_error(content):
     with tempfile.TemporaryDirectory() as folder:
         for name in ("strokes.csv", "strokes.parquet"):
