@@ -5,7 +5,9 @@ Prints JSON:
 * ``planning``: end-to-end strokes per CPU second of one process (rallies between two
   players of horizon H, everything included: planning, physics, footwork, the table);
 * ``physics_only``: the same run's H = 3 strokes flown again by the engine alone (hit to
-  the receiver's stance line), strokes per CPU second;
+  the receiver's stance line), strokes per CPU second, with coasting (open-air steps flown
+  in Python alone, the default) and with every step in the engine, and whether both give
+  the same flights;
 * ``bare_pymunk``: the bare pymunk step rate for those flights' own step schedules, the
   ceiling any pymunk engine could reach;
 * ``parallel``: wall-clock speed-up of ``n_jobs=2`` over one process on the same scenario,
@@ -13,10 +15,11 @@ Prints JSON:
 * ``same_strokes_as_recorded``: every shipped scenario still gives its recorded strokes
   (the content hashes of ``tests/golden_simulations.json``);
 * ``baseline`` (with ``--baseline DIR``, a checkout of other code): the same per-core rates of
-  both codes, measured in alternation in fresh processes, their ratio, and whether their
+  both codes, measured in alternation in fresh processes (best of ``--rounds``), their ratio,
+  the median of each round's ratio (steadier on a shared machine), and whether their
   strokes are identical.
 
-    python benchmarks/simulate.py [--rallies 60] [--parallel-rallies 600] [--baseline DIR]
+    python benchmarks/simulate.py [--rallies 60] [--parallel-rallies 600] [--baseline DIR [--rounds 2]]
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ import numpy as np
 import pandas as pd
 
 from pingpong_irl.ballistics import launch_table
-from pingpong_irl.sim import BallState, PhysicsSettings, fly, parse_scenario, simulate
+from pingpong_irl.sim import BallState, PhysicsSettings, fly, parse_scenario, physics, simulate
 from pingpong_irl.table import HALF_LENGTH
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -85,8 +88,11 @@ def against_baseline(directory: str, rallies: int, rounds: int = 2) -> dict:
                                   capture_output=True, text=True, check=True)
             runs[name].append(json.loads(done.stdout))
     best = {name: {h: max(r[h]["strokes_per_s"] for r in found) for h in found[0]} for name, found in runs.items()}
+    paired = {h: [c[h]["strokes_per_s"] / b[h]["strokes_per_s"] for c, b in zip(runs["current"], runs["baseline"],
+                                                                               strict=True)] for h in best["current"]}
     return {"rates_current": best["current"], "rates_baseline": best["baseline"],
             "ratio": {h: round(best["current"][h] / best["baseline"][h], 2) for h in best["current"]},
+            "median_ratio_of_rounds": {h: round(float(np.median(r)), 2) for h, r in paired.items()},
             "same_strokes": all(runs["current"][0][h]["hash"] == runs["baseline"][0][h]["hash"]
                                 for h in runs["current"][0]),
             "rounds": rounds, "best_of_rounds": True}
@@ -107,13 +113,26 @@ def physics_only(strokes) -> dict:
     starts = [BallState(0.0, r.hit_x, r.hit_y, r.hit_z, r.vx, r.vy, r.vz, r.spin_x, r.spin_y, r.spin_z)
               for r in strokes.itertuples()]
     lines = [-np.sign(s.x) * (HALF_LENGTH + 0.6) for s in starts]
-    begin = time.process_time()
-    flights = [fly(s, line, settings=settings, record=True) for s, line in zip(starts, lines, strict=True)]
-    engine = time.process_time() - begin
+    seconds: dict[bool, list[float]] = {True: [], False: []}
+    flown: dict[bool, list] = {}
+    try:
+        for coasting in (True, False, True, False):  # alternated, best of two each
+            physics.COASTING = coasting
+            begin = time.process_time()
+            flown[coasting] = [fly(s, line, settings=settings, record=True)
+                               for s, line in zip(starts, lines, strict=True)]
+            seconds[coasting].append(time.process_time() - begin)
+    finally:
+        physics.COASTING = True
+    engine = min(seconds[True])
+    flights = flown[True]
     schedules = [np.diff(f.track[:, 0]) for f in flights]
     bare = bare_seconds(starts, schedules, settings)
     steps = sum(len(s) for s in schedules)
     return {"strokes_per_s": round(len(starts) / engine), "steps_per_flight": round(steps / len(starts), 1),
+            "every_step_in_engine_strokes_per_s": round(len(starts) / min(seconds[False])),
+            "coasting_speedup": round(min(seconds[False]) / engine, 2),
+            "coasted_flights_identical": all(a == b for a, b in zip(flown[True], flown[False], strict=True)),
             "bare_pymunk_steps_per_s": round(steps / bare), "bare_pymunk_flights_per_s": round(len(starts) / bare)}
 
 
@@ -140,6 +159,7 @@ def main() -> None:
     parser.add_argument("--rallies", type=int, default=60)
     parser.add_argument("--parallel-rallies", type=int, default=600)
     parser.add_argument("--baseline", help="a checkout of other code to compare with (its rates and strokes)")
+    parser.add_argument("--rounds", type=int, default=2, help="alternating rounds against the baseline")
     parser.add_argument("--rates-only", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     launch_table()  # built once per process (about 3 s); not part of any rate
@@ -157,7 +177,7 @@ def main() -> None:
         "physics_only": physics_only(strokes),
         "parallel": parallel_speedup(args.parallel_rallies),
         "same_strokes_as_recorded": recorded_scenarios(),
-        **({"baseline": against_baseline(args.baseline, args.rallies)} if args.baseline else {}),
+        **({"baseline": against_baseline(args.baseline, args.rallies, args.rounds)} if args.baseline else {}),
         "target_h3_strokes_per_s": TARGET_H3,
         "meets_target": bool(rates["H3"] >= TARGET_H3),
         "cpus": os.cpu_count(),

@@ -9,7 +9,7 @@ import json
 import tempfile
 from pathlib import Path
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from pingpong_irl import LoaderError, ScenarioError, StrokeTableError
@@ -17,7 +17,8 @@ from pingpong_irl.loaders import LOADERS
 from pingpong_irl.sim import load_scenario, parse_scenario
 from pingpong_irl.strokes import read_strokes
 
-FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+FUZZ = settings(max_examples=60, deadline=None, derandomize=True, database=None,
+                suppress_health_check=[HealthCheck.too_slow])  # the same examples on every run
 JSON_VALUES = st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8),
                            lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner,
                                                                                        max_size=4), max_leaves=20)
@@ -128,6 +129,7 @@ def test_any_csv_rows_read_or_raise_the_stroke_table_error(rows, header):
 
 @FUZZ
 @given(st.binary(max_size=1500))
+@example(b"\x00\r\x00")  # a lone carriage return before an unterminated last line
 def test_any_bytes_read_or_raise_the_stroke_table_error(content):
     with tempfile.TemporaryDirectory() as folder:
         for name in ("strokes.csv", "strokes.parquet"):

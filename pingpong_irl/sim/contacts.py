@@ -28,7 +28,9 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
 import pymunk
+from pymunk._chipmunk import lib as _cp
 
 from ..ballistics import MOMENT_OF_INERTIA_FACTOR
 from ..table import BALL_MASS, BALL_RADIUS, GRAVITY, HALF_LENGTH, HALF_WIDTH, NET_HEIGHT, NET_OVERHANG, TABLE_HEIGHT
@@ -41,6 +43,10 @@ MOMENT = MOMENT_OF_INERTIA_FACTOR * BALL_MASS * BALL_RADIUS**2
 """Moment of inertia of the ball about its centre [kg m²]."""
 EFFECTIVE_MASS = 1.0 / (1.0 / BALL_MASS + BALL_RADIUS**2 / MOMENT)
 """Mass [kg] that a tangential impulse at the contact point sees: slip changes by J / this."""
+INDEX_FATTENING = float(np.float32(0.1))
+"""chipmunk's ``0.1f``: how much its shape index fattens a moving body's box (see :func:`leaf_box`)."""
+FAR_MARGIN = 0.001
+"""Clearance [m] beyond touching in the plane at which a ball is certainly not in contact for the engine."""
 
 
 @dataclass(frozen=True)
@@ -67,7 +73,8 @@ class FlightState:
 
     __slots__ = ("t", "y", "ux", "uy", "uz", "cx", "cy", "cz", "wx", "wy", "wz", "dt", "steps", "pending",
                  "lateral_share", "contacts", "track", "reason", "end", "armed", "stop_x", "stop_sign", "meet", "t_max",
-                 "floor_z", "fine", "coarse", "max_travel", "table_box", "net_box")
+                 "floor_z", "fine", "coarse", "max_travel", "table_box", "net_box", "x", "z", "clear", "coast",
+                 "persistence", "far_box", "leaf", "index", "solved")
 
     def __init__(self, settings: PhysicsSettings, start: BallState, stop_x: float | None, record: bool,
                  meet: Callable | None = None) -> None:
@@ -94,6 +101,24 @@ class FlightState:
         # The surfaces grown by the ball's radius: the ball's centre must enter one to touch.
         self.table_box = (-HALF_LENGTH - r, HALF_LENGTH + r, -settings.table_thickness - r, r, HALF_WIDTH)
         self.net_box = (-half_net - r, half_net + r, -r, NET_HEIGHT + r, HALF_WIDTH + NET_OVERHANG)
+        # Coasting (see :mod:`.physics`): the ball's plane position at the start of a coasting step; how many
+        # steps in a row have ended clear of both surfaces in the plane, whatever y; the engine's arbiter
+        # persistence in steps (set by the flight from its space); and the plane boxes, grown by a
+        # millimetre more, outside which the engine cannot find a contact.
+        self.x, self.z = start.x, start.z
+        self.coast = False
+        self.persistence = self.clear = 3
+        m = FAR_MARGIN
+        self.far_box = (self.table_box[0] - m, self.table_box[1] + m, self.table_box[2] - m, self.table_box[3] + m,
+                        self.net_box[0] - m, self.net_box[1] + m, self.net_box[2] - m, self.net_box[3] + m)
+        self.leaf = (0.0, 0.0, 0.0, 0.0)  # the engine's box for the ball in its shape index (leaf_box); set by fly()
+        self.index: tuple = ()  # chipmunk's space and ball shape, to re-file the ball in the index; set by fly()
+        self.solved: list[tuple] = []  # (arbiter, surface) solved in this engine step, for lateral_friction after it
+
+    def far(self, x: float, z: float) -> bool:
+        """Tell whether a ball centred at (x, z) in the plane is clear of the table and the net, whatever its y."""
+        tx0, tx1, tz0, tz1, nx0, nx1, nz0, nz1 = self.far_box
+        return (x < tx0 or x > tx1 or z < tz0 or z > tz1) and (x < nx0 or x > nx1 or z < nz0 or z > nz1)
 
 
 def build_space(settings: PhysicsSettings, velocity_func: Callable | None = None) -> tuple[pymunk.Space, pymunk.Body]:
@@ -127,6 +152,22 @@ def build_space(settings: PhysicsSettings, velocity_func: Callable | None = None
             space.on_collision(BALL, shape_type, begin=_touch, pre_solve=_share_friction,
                                post_solve=_lateral_friction, data=Surface(kind, friction, half_width))
     return space, body
+
+
+def leaf_box(x: float, z: float, vx: float, vz: float) -> tuple[float, float, float, float]:
+    """Give the box (left, bottom, right, top) [m] chipmunk's shape index files a ball at (x, z) moving at (vx, vz) in.
+
+    The index (a bounding-box tree) re-files the ball only when its own box leaves this
+    one, fattened by a tenth of its size and a tenth of a second of travel; which static
+    shapes it pairs the ball with, and so the order of two simultaneous contacts, date
+    from that moment. These are chipmunk's float operations (its ``0.1f`` is a float32).
+    """
+    r, coef = BALL_RADIUS, INDEX_FATTENING
+    left, bottom, right, top = x - r, z - r, x + r, z + r
+    ex, ez = (right - left) * coef, (top - bottom) * coef
+    wx, wz = vx * coef, vz * coef
+    return (left + (-ex if -ex < wx else wx), bottom + (-ez if -ez < wz else wz),
+            right + (ex if ex > wx else wx), top + (ez if ez > wz else wz))
 
 
 def time_to_contact(s: FlightState, x: float, y: float, z: float, vx: float, vy: float, vz: float,
@@ -223,31 +264,47 @@ def _touch(arbiter: pymunk.Arbiter, space: pymunk.Space, surface: Surface) -> No
 
 
 def _share_friction(arbiter: pymunk.Arbiter, space: pymunk.Space, surface: Surface) -> None:
-    """Give pymunk the in-plane share of the friction, μ·|u_t|/|u|, and keep the lateral share."""
+    """pymunk pre_solve callback: :func:`share_friction` (the engine installs that one directly)."""
     body = arbiter.shapes[0].body
-    s: FlightState = body.flight
-    nx, nz = arbiter.normal
-    vx, vz = body.velocity
-    w, r = body.angular_velocity, BALL_RADIUS
+    share_friction(arbiter._arbiter, body._body, body.flight, surface)
+
+
+def _lateral_friction(arbiter: pymunk.Arbiter, space: pymunk.Space, surface: Surface) -> None:
+    """pymunk post_solve callback: :func:`lateral_friction` (the engine installs that one directly)."""
+    body = arbiter.shapes[0].body
+    lateral_friction(arbiter._arbiter, body._body, body.flight, surface)
+
+
+# --- the same on chipmunk's own objects: they run at every step of a contact ----------------------
+
+def share_friction(arbiter, ball, s: FlightState, surface: Surface) -> None:
+    """Give pymunk the in-plane share of the friction, μ·|u_t|/|u|, and keep the lateral share.
+
+    ``arbiter`` and ``ball`` are chipmunk's (cffi pointers to the arbiter and the ball's body).
+    """
+    normal = _cp.cpArbiterGetNormal(arbiter)
+    nx, nz = normal.x, normal.y
+    velocity = _cp.cpBodyGetVelocity(ball)
+    vx, vz = velocity.x, velocity.y
+    w, r = _cp.cpBodyGetAngularVelocity(ball), BALL_RADIUS
     # Velocity of the contact point r·n in the plane, and its component across the normal.
     cx, cz = vx - w * r * nz, vz + w * r * nx
     in_plane = abs(cx * nz - cz * nx)
     lateral = abs(s.cy + r * (s.wz * nx - s.wx * nz))
     slip = math.hypot(in_plane, lateral)
     if slip > 0.0:
-        arbiter.friction = surface.friction * in_plane / slip
+        _cp.cpArbiterSetFriction(arbiter, surface.friction * in_plane / slip)
         s.lateral_share[surface.kind] = lateral / slip
     else:
         s.lateral_share[surface.kind] = 0.0
 
 
-def _lateral_friction(arbiter: pymunk.Arbiter, space: pymunk.Space, surface: Surface) -> None:
+def lateral_friction(arbiter, ball, s: FlightState, surface: Surface) -> None:
     """Apply Coulomb friction across the plane (vy, wx, wz) with pymunk's normal impulse; sync the state."""
-    body = arbiter.shapes[0].body
-    s: FlightState = body.flight
-    nx, nz = arbiter.normal
-    jx, jz = arbiter.total_impulse
-    normal_impulse = abs(jx * nx + jz * nz)
+    normal = _cp.cpArbiterGetNormal(arbiter)
+    nx, nz = normal.x, normal.y
+    impulse = _cp.cpArbiterTotalImpulse(arbiter)
+    normal_impulse = abs(impulse.x * nx + impulse.y * nz)
     r = BALL_RADIUS
     slip = s.cy + r * (s.wz * nx - s.wx * nz)
     limit = surface.friction * s.lateral_share.get(surface.kind, 1.0) * normal_impulse
@@ -257,9 +314,10 @@ def _lateral_friction(arbiter: pymunk.Arbiter, space: pymunk.Space, surface: Sur
     s.uy += j / BALL_MASS
     s.wx -= r * nz * j / MOMENT
     s.wz += r * nx * j / MOMENT
-    s.wy = -body.angular_velocity
+    s.wy = -_cp.cpBodyGetAngularVelocity(ball)
     if not s.pending:  # a lasting contact: carry pymunk's change of the chord over to the true velocity
-        vx, vz = body.velocity
+        velocity = _cp.cpBodyGetVelocity(ball)
+        vx, vz = velocity.x, velocity.y
         s.ux += vx - s.cx
         s.uz += vz - s.cz
         s.cx, s.cz = vx, vz
