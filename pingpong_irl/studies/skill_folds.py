@@ -90,10 +90,22 @@ class IRLFolds:
         a held-out player (on Sony Ace, 2 against 5, such inner cuts called two elite
         amateurs experts; docs/skill.md).
         """
+        inner = self.inner_scores(train, experts, novices, rng)
+        if isinstance(inner, str):
+            return _midpoint(fitted, train, experts, novices), f"in-sample midpoint ({inner})"
+        scores, labels, k = inner
+        return choose_threshold(scores, labels), f"best cut of {len(scores)} inner held-out scores ({k} player folds)"
+
+    def inner_scores(self, train, experts, novices, rng) -> tuple[np.ndarray, np.ndarray, int] | str:
+        """Give the training players' inner held-out scores, their labels (True = expert) and the fold count.
+
+        Each of ``k`` player folds (every group dealt round them at random) is scored by a
+        fit on the other training players, on that fit's anchored scale. Gives the reason
+        instead when a group is too small for inner fits or the folds scored one group.
+        """
         k = min(self.inner_folds, len(experts), len(novices))
         if k < 2 or min(len(g) - -(-len(g) // k) for g in (experts, novices)) < INNER_KEEP:
-            return _midpoint(fitted, train, experts, novices), (
-                f"in-sample midpoint (a group has fewer than {INNER_KEEP + 1} training players)")
+            return f"a group has fewer than {INNER_KEEP + 1} training players"
         folds = {}
         for group in (experts, novices):
             for i, p in enumerate(rng.permutation(list(group))):
@@ -112,8 +124,8 @@ class IRLFolds:
                     scores.append(float(own.mean()))
                     labels.append(p in experts)
         if all(labels) or not any(labels):
-            return _midpoint(fitted, train, experts, novices), "in-sample midpoint (inner folds scored one group)"
-        return choose_threshold(scores, labels), f"best cut of {len(scores)} inner held-out scores ({k} player folds)"
+            return "inner folds scored one group"
+        return np.asarray(scores), np.asarray(labels, dtype=bool), k
 
     def final(self, train, experts, novices, lopo: dict[str, FoldScore]) -> tuple[Any, float, str]:
         """Give the model of every labelled player and its threshold: the best cut of the LOPO raw scores."""
