@@ -12,7 +12,13 @@ from pingpong_irl.sim import parse_scenario, simulate
 from pingpong_irl.strokes import write_strokes
 from pingpong_irl.studies.skill import classify_skill
 from pingpong_irl.studies.skill_folds import IRLFolds, rallies_of, without_players
-from pingpong_irl.studies.skill_scores import RewardScorer, choose_threshold, rally_bootstrap
+from pingpong_irl.studies.skill_scores import (
+    RewardScorer,
+    choose_threshold,
+    group_means,
+    midpoint_threshold,
+    rally_bootstrap,
+)
 from pingpong_irl.testing.skill import skill_scenario
 
 FEATURES = ["cell_long_bh", "cell_mid_mid", "edge_side", "opp_distance", "ball_speed", "angle_elevation", "won",
@@ -87,7 +93,8 @@ def test_the_held_out_player_never_enters_its_own_fit(population):
     # midpoint); and the model of every labelled player.
     assert len(seen) == 4 * (1 + 3) + 3 * 1 + 1
     rules = set(study.irl.rules)
-    assert any(r.startswith("best cut of") for r in rules) and any(r.startswith("in-sample midpoint") for r in rules)
+    assert any(r.startswith("midpoint of the group means of") for r in rules)
+    assert any(r.startswith("in-sample midpoint") for r in rules)
 
 
 def test_inner_folds_need_two_training_players_of_each_group_per_inner_fit(population):
@@ -100,8 +107,51 @@ def test_inner_folds_need_two_training_players_of_each_group_per_inner_fit(popul
     _, rule = folds.threshold(strokes, experts[:2], novices, fitted, np.random.default_rng(0))
     assert rule.startswith("in-sample midpoint") and calls == []
     _, rule = folds.threshold(strokes, experts[:3], novices[:3], fitted, np.random.default_rng(0))
-    assert rule == "best cut of 6 inner held-out scores (3 player folds)"
+    assert rule == "midpoint of the group means of 6 inner held-out scores (3 player folds)"
     assert all(len(e) == 2 and len(n) == 2 for e, n in calls) and len(calls) == 3
+
+
+def test_the_threshold_rules_are_drawn_from_the_same_inner_scores(population):
+    strokes, experts, novices = population
+    scorer = RewardScorer("re", 1, "value", "players", tuple(FEATURES), 0)
+    fitted = scorer.fit(strokes, experts[:3], novices[:3])
+    inner = IRLFolds(scorer, resamples=10).inner_scores(strokes, experts[:3], novices[:3], np.random.default_rng(0))
+    scores, labels, k = inner
+    assert k == 3 and labels.sum() == 3 and (~labels).sum() == 3
+    for rule, expected in (("midpoint", midpoint_threshold(scores, labels)), ("cut", choose_threshold(scores, labels))):
+        threshold, words = IRLFolds(scorer, resamples=10, rule=rule).threshold(
+            strokes, experts[:3], novices[:3], fitted, np.random.default_rng(0))
+        assert threshold == pytest.approx(expected)
+    with pytest.raises(FitError, match="threshold: expected one of midpoint, cut"):
+        IRLFolds(scorer, resamples=10, rule="median")
+
+
+def test_the_midpoint_rule_is_the_middle_of_the_group_means():
+    assert midpoint_threshold([0.0, 0.2, 0.9, 1.3], [False, False, True, True]) == pytest.approx(0.6)
+    # One high novice moves the midpoint (the best cut would not move): the rule follows the means.
+    assert midpoint_threshold([0.0, 0.2, 1.0, 0.9, 1.3], [False, False, False, True, True]) == pytest.approx(
+        0.5 * (0.4 + 1.1))
+    with pytest.raises(FitError, match="both experts and novices"):
+        midpoint_threshold([1.0, 2.0], [False, False])
+
+
+def test_a_combined_reward_is_the_mean_of_its_parts_each_on_its_training_groups_scale(population):
+    strokes, experts, novices = population
+    combined = RewardScorer("mms+mmg", 1, "value", "players", tuple(FEATURES), 0).fit(strokes, experts, novices)
+    assert [part.scorer.method for part, _, _ in combined.parts] == ["mms", "mmg"]
+    # On its own training players each part is anchored: novices' mean 0, experts' 1; so is their mean.
+    assert group_means(combined, strokes, experts, novices) == pytest.approx((1.0, 0.0))
+    for part, offset, scale in combined.parts:
+        e, n = group_means(part, strokes, experts, novices)
+        assert (n, e - n) == pytest.approx((offset, scale))
+    value = combined.per_stroke(strokes, experts)
+    parts = [(part.per_stroke(strokes, experts) - offset) / scale for part, offset, scale in combined.parts]
+    assert value.to_numpy() == pytest.approx(((parts[0] + parts[1]) / 2).loc[value.index].to_numpy())
+    weights = combined.weights()
+    expected = sum(part.weights()["won"] / scale for part, _, scale in combined.parts) / 2
+    assert weights["won"] == pytest.approx(expected)
+    with pytest.raises(FitError, match="method: expected one of re, mms, mmg"):
+        RewardScorer("mms+svm")
 
 
 def test_the_json_has_the_documented_shape(population):

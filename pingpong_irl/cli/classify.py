@@ -19,7 +19,9 @@ def add(commands) -> None:
     sub.add_argument("--experts", required=True, metavar="IDS", help="comma-separated expert player ids")
     sub.add_argument("--novices", required=True, metavar="IDS", help="comma-separated novice player ids")
     sub.add_argument("--unknown", metavar="IDS", help="comma-separated players to classify (never fitted on)")
-    sub.add_argument("--method", choices=("re", "mms", "mmg"), default="mms", help="IRL method (default mms)")
+    sub.add_argument("--method", choices=("re", "mms", "mmg", "mms+mmg"), default="mms+mmg",
+                     help="IRL method; mms+mmg scores with the mean of both rewards, each on its training groups' "
+                          "scale (default mms+mmg)")
     sub.add_argument("--horizon", type=positive_int, default=1, metavar="H", help="planning horizon (default 1)")
     sub.add_argument("--score", choices=("value", "ratio"), default="value",
                      help="held-out score: mean window value under the learned reward, or the log-likelihood ratio "
@@ -27,6 +29,9 @@ def add(commands) -> None:
     sub.add_argument("--alternatives", choices=("sampled", "players"), default="players",
                      help="what the experts' shots are compared with: the novices' shots (the source study's "
                           "setting; default), or sampled alternatives at their states (about 20 times slower)")
+    sub.add_argument("--threshold", choices=("midpoint", "cut"), default="midpoint",
+                     help="IRL threshold from the training players' inner held-out scores: the midpoint of the two "
+                          "groups' means, or the cut with the best balanced accuracy (default midpoint)")
     sub.add_argument("--features", metavar="NAMES", help="comma-separated features (default: all available)")
     sub.add_argument("--bootstrap", type=non_negative_int, default=100, metavar="N",
                      help="rally resamples of the reward fitted on every labelled player, for the intervals of what "
@@ -51,7 +56,8 @@ def run(args: argparse.Namespace) -> int:
     strokes = read_strokes(args.strokes)
     features = [f.strip() for f in args.features.split(",") if f.strip()] if args.features else None
     study = classify_skill(strokes, args.experts, args.novices, args.unknown, method=args.method,
-                           horizon=args.horizon, score=args.score, alternatives=args.alternatives, features=features,
+                           horizon=args.horizon, score=args.score, alternatives=args.alternatives,
+                           threshold=args.threshold, features=features,
                            random_state=args.seed, reason_bootstrap=args.bootstrap, n_jobs=args.n_jobs,
                            progress=None if args.quiet else progress("players"))
     json_output(args, study.to_dict(), inputs)

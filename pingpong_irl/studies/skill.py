@@ -30,7 +30,7 @@ from ..irl.data import player_list
 from ..parallel import runner
 from ..strokes import validate_strokes
 from .skill_folds import FoldScore, IRLFolds, RewardDifferenceFolds, StatisticsFolds, without_players
-from .skill_scores import SCORES, RewardScorer
+from .skill_scores import SCORES, FittedScorer, RewardScorer, group_means
 
 RESAMPLES = 1000
 """Bootstrap resamples: of a player's rallies (its score) and of the players (accuracy, AUC)."""
@@ -119,16 +119,18 @@ class SkillStudy:
         return "\n".join(lines)
 
 
-def classify_skill(strokes: pd.DataFrame, experts, novices, unknown=None, *, method: str = "mms", horizon: int = 1,
-                   score: str = "value", alternatives: str = "players", features=None, random_state: int = 0,
-                   resamples: int = RESAMPLES, reason_bootstrap: int = REASON_BOOTSTRAP, baselines: bool = True,
-                   n_jobs=None, fit=None, progress=None) -> SkillStudy:
+def classify_skill(strokes: pd.DataFrame, experts, novices, unknown=None, *, method: str = "mms+mmg",
+                   horizon: int = 1, score: str = "value", alternatives: str = "players", threshold: str = "midpoint",
+                   features=None, random_state: int = 0, resamples: int = RESAMPLES,
+                   reason_bootstrap: int = REASON_BOOTSTRAP, baselines: bool = True, n_jobs=None, fit=None,
+                   progress=None) -> SkillStudy:
     """Run the skill study (see the module docstring); give the :class:`SkillStudy`.
 
-    The defaults (MMS, H = 1, the players' windows as alternatives: the source study's setting,
-    the experts' windows against the novices') are the setting that reaches 95 % accuracy on the
-    simulated populations at 200 strokes per player; RE falls short there (docs/skill.md), and
-    sampled alternatives cost about twenty times more per fit.
+    The defaults (MMS and MMG joined, H = 1, the players' windows as alternatives, the threshold
+    at the midpoint of the inner held-out groups' means) are the setting that reaches 95 %
+    accuracy on the simulated populations at 200 and 400 strokes per player; MMS alone, MMG
+    alone and RE fall short at one of them (docs/skill.md), and sampled alternatives cost about
+    twenty times more per fit. ``method`` is 're', 'mms', 'mmg' or several joined by '+'.
     ``fit`` (a callable ``(table, experts, novices)`` giving a fitted scorer) replaces the
     IRL fits, for instrumenting them in tests; ``progress`` wraps the list of held-out players.
     """
@@ -139,8 +141,9 @@ def classify_skill(strokes: pd.DataFrame, experts, novices, unknown=None, *, met
                        cli=f"--score: expected one of {', '.join(SCORES)}, got {score!r}.")
     scorer = RewardScorer(method, int(horizon), score, alternatives, None if features is None else tuple(features),
                           int(random_state))
-    source = RewardScorer(method, int(horizon), "value", "players", scorer.features, int(random_state))
-    classifiers = [IRLFolds(scorer, fit, resamples=resamples)]
+    source = RewardScorer(method.split("+")[0], int(horizon), "value", "players", scorer.features,
+                          int(random_state))
+    classifiers = [IRLFolds(scorer, fit, resamples=resamples, rule=threshold)]
     if baselines:
         classifiers += [StatisticsFolds(table, [*experts, *novices, *unknown], resamples=resamples,
                                         random_state=random_state), RewardDifferenceFolds(source, resamples=resamples)]
@@ -152,16 +155,45 @@ def classify_skill(strokes: pd.DataFrame, experts, novices, unknown=None, *, met
     lopo = {c.name: {p: f[c.name] for p, f in zip(labelled, folds, strict=True)} for c in classifiers}
     results = {c.name: _classification(c, table, pool, experts, novices, unknown, lopo[c.name], random_state)
                for c in classifiers}
-    reason = make_estimator(method, horizon=int(horizon), alternatives=alternatives, bootstrap=int(reason_bootstrap),
-                            features=None if features is None else list(features), random_state=random_state,
-                            n_jobs=n_jobs)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        weights = reason.fit(pool, list(experts), list(novices)).result_.to_dict()["weights"]
+    weights = _reason(scorer, pool, experts, novices, int(reason_bootstrap), n_jobs)
     settings = {"method": method, "horizon": int(horizon), "score": score, "alternatives": alternatives,
-                "random_state": int(random_state)}
+                "threshold": threshold, "random_state": int(random_state)}
     irl = results.pop("irl")
     return SkillStudy(tuple(experts), tuple(novices), settings, irl, results, weights)
+
+
+def _reason(scorer: RewardScorer, pool, experts, novices, bootstrap: int, n_jobs) -> dict[str, Any]:
+    """Give the reward that sets the experts apart, fitted on every labelled player, per std with intervals.
+
+    A combined method's weights are the mean of its parts' weights, each over its groups' gap
+    (as its score is, :class:`~.skill_scores.CombinedScorer`); their intervals are the mean of
+    the parts' interval ends, which is at least as wide as the combination's own.
+    """
+    parts = scorer.method.split("+")
+    out: dict[str, Any] = {}
+    for method in parts:
+        reason = make_estimator(method, horizon=scorer.horizon, alternatives=scorer.alternatives, bootstrap=bootstrap,
+                                features=None if scorer.features is None else list(scorer.features),
+                                random_state=scorer.random_state, n_jobs=n_jobs)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            reason.fit(pool, list(experts), list(novices))
+        weights = reason.result_.to_dict()["weights"]
+        if len(parts) == 1:
+            return weights
+        e, n = group_means(FittedScorer(scorer, reason, None), pool, experts, novices)
+        gap = len(parts) * (e - n if e != n else 1.0)
+        for k, w in weights.items():
+            row = out.setdefault(k, {"per_std": 0.0, "raw": 0.0, "ci": [0.0, 0.0] if w["ci"] else None,
+                                     "uncertain": False})
+            row["per_std"] += w["per_std"] / gap
+            row["raw"] += w["raw"] / gap
+            row["uncertain"] |= w["uncertain"]
+            if row["ci"] is not None and w["ci"] is not None:
+                row["ci"] = [row["ci"][0] + w["ci"][0] / gap, row["ci"][1] + w["ci"][1] / gap]
+            else:
+                row["ci"] = None
+    return out
 
 
 def _one_fold(classifiers, table, pool, experts, novices, player, random_state) -> dict[str, FoldScore]:

@@ -5,7 +5,7 @@ rallies, the player's raw score, rally-bootstrap resamples of that score and the
 decision threshold (expert above it), every part learned from the training players only:
 
 * :class:`IRLFolds`: the :class:`~.skill_scores.RewardScorer`'s reward; the threshold is
-  :func:`~.skill_scores.choose_threshold` on inner held-out scores of the training players
+  the midpoint of the groups' means (or the best cut) of inner held-out scores of the training players
   (player folds inside the training players, each scored by a fit without it);
 * :class:`RewardDifferenceFolds`: the source study's rule, the experts-vs-novices reward
   (players' windows as alternatives) and the midpoint of the training groups' mean rewards;
@@ -24,11 +24,23 @@ from sklearn.linear_model import LogisticRegression
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
+from ..errors import FitError
 from ..strokes import rally_codes
-from .skill_scores import RewardScorer, choose_threshold, mean_features, rally_bootstrap, rally_bootstrap_rows
+from .skill_scores import (
+    RewardScorer,
+    choose_threshold,
+    group_means,
+    mean_features,
+    midpoint_threshold,
+    rally_bootstrap,
+    rally_bootstrap_rows,
+)
 
 INNER_FOLDS = 3
 """Player folds inside the training players, for the IRL threshold."""
+THRESHOLD_RULES = {"midpoint": (midpoint_threshold, "midpoint of the group means of"),
+                   "cut": (choose_threshold, "best cut of")}
+"""How the IRL threshold is drawn from labelled held-out scores (docs/skill.md compares them)."""
 INNER_KEEP = 2
 """Fewest players of each group an inner fit keeps; with fewer, the in-sample midpoint is the threshold."""
 LOGISTIC_C = 1.0
@@ -69,7 +81,11 @@ class IRLFolds:
     name = "irl"
 
     def __init__(self, scorer: RewardScorer, fit=None, *, resamples: int, inner_folds: int = INNER_FOLDS,
-                 anchor: bool = True):
+                 anchor: bool = True, rule: str = "midpoint"):
+        if rule not in THRESHOLD_RULES:
+            raise FitError(f"threshold: expected one of {', '.join(THRESHOLD_RULES)}, got {rule!r}.",
+                           cli=f"--threshold: expected one of {', '.join(THRESHOLD_RULES)}, got {rule!r}.")
+        self.rule = rule
         self.scorer = scorer
         self.anchor = anchor
         self.fit = scorer.fit if fit is None else fit
@@ -94,7 +110,8 @@ class IRLFolds:
         if isinstance(inner, str):
             return _midpoint(fitted, train, experts, novices), f"in-sample midpoint ({inner})"
         scores, labels, k = inner
-        return choose_threshold(scores, labels), f"best cut of {len(scores)} inner held-out scores ({k} player folds)"
+        choose, words = THRESHOLD_RULES[self.rule]
+        return choose(scores, labels), f"{words} {len(scores)} inner held-out scores ({k} player folds)"
 
     def inner_scores(self, train, experts, novices, rng) -> tuple[np.ndarray, np.ndarray, int] | str:
         """Give the training players' inner held-out scores, their labels (True = expert) and the fold count.
@@ -128,11 +145,12 @@ class IRLFolds:
         return np.asarray(scores), np.asarray(labels, dtype=bool), k
 
     def final(self, train, experts, novices, lopo: dict[str, FoldScore]) -> tuple[Any, float, str]:
-        """Give the model of every labelled player and its threshold: the best cut of the LOPO raw scores."""
+        """Give the model of every labelled player and its threshold, by the fold rule on the LOPO raw scores."""
         fitted = self._anchored(self.fit(train, experts, novices), train, experts, novices)
         names = list(lopo)
-        threshold = choose_threshold([lopo[p].score for p in names], [p in experts for p in names])
-        return fitted, threshold, "best cut of the leave-one-player-out scores"
+        choose, words = THRESHOLD_RULES[self.rule]
+        threshold = choose([lopo[p].score for p in names], [p in experts for p in names])
+        return fitted, threshold, f"{words} the leave-one-player-out scores"
 
     def score_unknown(self, model, strokes, player, threshold, rule, rng) -> FoldScore:
         return _scored(model, strokes, player, threshold, rule, self.resamples, rng)
@@ -223,8 +241,4 @@ def _midpoint(fitted, train, experts, novices) -> float:
     return float(np.mean(_group_means(fitted, train, experts, novices)))
 
 
-def _group_means(fitted, train, experts, novices) -> tuple[float, float]:
-    """Give the training experts' and novices' mean per-player scores (in-sample)."""
-    per_stroke = fitted.per_stroke(train, [*experts, *novices])
-    by_player = per_stroke.groupby(train.loc[per_stroke.index, "hitter"].astype(str).to_numpy()).mean()
-    return float(by_player.reindex(list(experts)).mean()), float(by_player.reindex(list(novices)).mean())
+_group_means = group_means

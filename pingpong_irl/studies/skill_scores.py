@@ -2,10 +2,13 @@
 
 * :class:`RewardScorer`: learns an expert-versus-novice reward from a training table and
   gives a per-stroke score of other strokes: ``score="value"`` the stroke's window value
-  under the learned reward; ``score="ratio"`` the log-likelihood ratio of the stroke
-  under the experts' and the novices' RE rewards (sampled alternatives; both scored on
-  the experts' fit's choice sets, so the ratio compares rewards, not choice sets).
-* :func:`choose_threshold`: the decision rule, from labelled held-out scores only.
+  under the learned reward (for a combined method such as ``"mms+mmg"``, the mean of each
+  method's value on the scale of its training groups, :class:`CombinedScorer`);
+  ``score="ratio"`` the log-likelihood ratio of the stroke under the experts' and the
+  novices' RE rewards (sampled alternatives; both scored on the experts' fit's choice sets,
+  so the ratio compares rewards, not choice sets).
+* :func:`midpoint_threshold`, :func:`choose_threshold`: decision rules, from labelled
+  held-out scores only (the midpoint of the groups' means; the best-balanced-accuracy cut).
 * :func:`rally_bootstrap`: a player's mean score resampled by whole rallies.
 * :func:`mean_features`: each player's mean documented features (the statistics baseline).
 """
@@ -13,7 +16,7 @@
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -25,6 +28,8 @@ from ..strokes import rally_codes
 
 SCORES = ("value", "ratio")
 """The per-stroke scores a :class:`RewardScorer` can give."""
+METHODS = ("re", "mms", "mmg")
+"""The IRL methods a :class:`RewardScorer` fits, alone or joined by '+' (a combined reward)."""
 
 
 @dataclass(frozen=True)
@@ -44,6 +49,9 @@ class RewardScorer:
     random_state: int = 0
 
     def __post_init__(self) -> None:
+        if not self.method or any(m not in METHODS for m in self.method.split("+")):
+            raise FitError(f"method: expected one of {', '.join(METHODS)} or several joined by '+' (e.g. "
+                           f"'mms+mmg'), got {self.method!r}.")
         if self.score not in SCORES:
             raise FitError(f"score: expected one of {', '.join(SCORES)}, got {self.score!r}.")
         if self.alternatives not in ("sampled", "players"):
@@ -62,8 +70,44 @@ class RewardScorer:
                 first = RelativeEntropyIRL(**params).fit(strokes, list(experts), list(novices))
                 second = RelativeEntropyIRL(**params).fit(strokes, list(novices), list(experts))
                 return FittedScorer(self, first, second)
+            if "+" in self.method:
+                return CombinedScorer(self, tuple(_anchored_part(replace(self, method=m), strokes, experts, novices)
+                                                  for m in self.method.split("+")))
             return FittedScorer(self, make_estimator(self.method, **params).fit(strokes, list(experts),
                                                                                  list(novices)), None)
+
+
+def _anchored_part(scorer: RewardScorer, strokes, experts, novices) -> tuple[FittedScorer, float, float]:
+    """Fit one method of a combined reward; give it with its training novices' mean and the groups' gap."""
+    part = scorer.fit(strokes, experts, novices)
+    e, n = group_means(part, strokes, experts, novices)
+    return part, n, (e - n if e != n else 1.0)
+
+
+@dataclass(frozen=True)
+class CombinedScorer:
+    """Several methods' rewards joined: the mean of their per-stroke values, each on its training groups' scale.
+
+    Each part's value is shifted and scaled so that its own training novices' mean is 0 and the
+    experts' 1, so no method outweighs another by the size of its weights.
+    """
+
+    scorer: RewardScorer
+    parts: tuple[tuple[FittedScorer, float, float], ...]
+
+    def per_stroke(self, strokes: pd.DataFrame, players) -> pd.Series:
+        """Give the mean anchored value of every stroke of ``players`` that each part scores."""
+        values = pd.concat([(part.per_stroke(strokes, players) - offset) / scale
+                            for part, offset, scale in self.parts], axis=1).dropna()
+        return values.mean(axis=1).rename("value")
+
+    def weights(self) -> dict[str, float]:
+        """Give the combined reward per std: the mean of the parts' weights per std, each over its scale."""
+        out: dict[str, float] = {}
+        for part, _, scale in self.parts:
+            for k, v in part.weights().items():
+                out[k] = out.get(k, 0.0) + v / scale / len(self.parts)
+        return out
 
 
 @dataclass(frozen=True)
@@ -96,6 +140,24 @@ class FittedScorer:
             return {k: float(v) for k, v in first.items()}
         diff = first.sub(self.novice.weights_, fill_value=0.0)
         return {k: float(v) for k, v in diff.items()}
+
+
+def group_means(fitted, train, experts, novices) -> tuple[float, float]:
+    """Give the training experts' and novices' mean per-player scores under ``fitted`` (in-sample)."""
+    per_stroke = fitted.per_stroke(train, [*experts, *novices])
+    by_player = per_stroke.groupby(train.loc[per_stroke.index, "hitter"].astype(str).to_numpy()).mean()
+    return float(by_player.reindex(list(experts)).mean()), float(by_player.reindex(list(novices)).mean())
+
+
+def midpoint_threshold(scores, labels) -> float:
+    """Give the midpoint of the labelled held-out ``scores``' group means (``labels`` True = expert)."""
+    scores = np.asarray(scores, dtype=float)
+    labels = np.asarray(labels, dtype=bool)
+    if scores.shape != labels.shape or not np.all(np.isfinite(scores)):
+        raise FitError("scores: expected one finite score per label.")
+    if labels.all() or not labels.any():
+        raise FitError("labels: expected held-out scores of both experts and novices to choose a threshold.")
+    return float(0.5 * (scores[labels].mean() + scores[~labels].mean()))
 
 
 def choose_threshold(scores, labels) -> float:
