@@ -2,11 +2,11 @@
 
 Sony Ace (robot against humans): the professionals ``Pro 1`` and ``Pro 2`` against the
 elite amateurs ``Elite A``–``E``, leave one player out, with ``pingpong-irl classify`` at
-its defaults (MMS, H = 1) and at RE and H = 2 beside it; the robot is their common
-opponent and no label. Lyon (hand-annotated professional matches): each file's players are
-scored with ``--unknown`` by the model of every labelled Sony player, on the features
-both datasets supply (a feature one of them lacks cannot enter a reward the other is
-scored with); the Sony figures on that same feature set are given beside them, and a
+its defaults (MMS and MMG joined, H = 1) and with MMS, MMG, RE and MMS at H = 2 beside it;
+the robot is their common opponent and no label. Lyon (hand-annotated professional
+matches): each file's players are scored with ``--unknown`` by the model of every labelled
+Sony player, on the features both datasets supply (a feature one of them lacks cannot enter
+a reward the other is scored with); the Sony figures on that same feature set are given beside them, and a
 placement-only variant (without ``won`` and ``lost``) shows what the outcomes carry.
 
     python analysis/skill_realdata.py [--data ../shared/data] [--out docs/skill.md]
@@ -33,7 +33,8 @@ BEGIN = "<!-- begin realdata (analysis/skill_realdata.py) -->"
 END = "<!-- end realdata (analysis/skill_realdata.py) -->"
 EXPERTS = ("Pro 1", "Pro 2")
 NOVICES = ("Elite A", "Elite B", "Elite C", "Elite D", "Elite E")
-SONY_SETTINGS = {"MMS, H = 1 (defaults)": [], "RE, H = 1": ["--method", "re"], "MMS, H = 2": ["--horizon", "2"]}
+SONY_SETTINGS = {"MMS+MMG, H = 1 (defaults)": [], "MMS, H = 1": ["--method", "mms"], "MMG, H = 1": ["--method", "mmg"],
+                 "RE, H = 1": ["--method", "re"], "MMS, H = 2": ["--method", "mms", "--horizon", "2"]}
 LYON = {"Lebrun vs Ma Long, 2024 (enriched)": "ALEXIS-LEBRUN_vs_MA-LONG_annotation_enrichi2.csv",
         "Lebrun vs Jorgic (no tracking)": "ALEXIS-LEBRUN_vs_DARKO-JORGIC_annotation.csv",
         "Macao 2022 (zones)": "2022_macao_china_annotation_all.csv"}

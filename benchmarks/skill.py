@@ -7,11 +7,12 @@ study (:func:`pingpong_irl.studies.skill.classify_skill`) runs on it: leave-one-
 accuracy and AUC of the IRL classifier, the statistics baseline and the reward-difference
 rule, with 95 % intervals. ``same``: everyone faced one opponent; ``crossed``: most
 experts faced a strong opponent and most novices a weak one (a quarter of each the other
-way round). Prints JSON, writes it to ``benchmarks/results/skill.json`` and the tables
+way round). Prints JSON, writes it to ``benchmarks/results/skill_<method>_h<H>.json`` and the tables
 to ``docs/skill.md``.
 
     python benchmarks/skill.py [--seeds 0 1 2] [--opponents same crossed] [--strokes 50 100 200 400]
-                               [--method re] [--horizon 1] [--alternatives players] [--n-jobs 2] [--add]
+                               [--method mms+mmg] [--threshold midpoint] [--horizon 1] [--alternatives players]
+                               [--resamples 300] [--n-jobs 2] [--add]
     python benchmarks/skill.py --paper    # the demo's classification of the paper scenario's subjects
 """
 
