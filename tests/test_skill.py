@@ -165,6 +165,8 @@ def test_the_json_has_the_documented_shape(population):
     assert set(result) >= {"accuracy", "auc", "players", "baselines", "threshold", "few_labels", "labels_note",
                            "weights"}
     assert result["few_labels"] is True and "few labels" in result["labels_note"]
+    # margins are over each fold's threshold, so the JSON's threshold is 0; the rule is named beside it
+    assert result["threshold"] == 0.0 and result["threshold_rule"] == "midpoint" and result["method"] == "mms"
     assert set(result["baselines"]) == {"statistics", "reward difference"}
     for block in [result, *result["baselines"].values()]:
         assert 0.0 <= block["accuracy"] <= 1.0 and 0.0 <= block["auc"] <= 1.0

@@ -157,7 +157,7 @@ def classify_skill(strokes: pd.DataFrame, experts, novices, unknown=None, *, met
                for c in classifiers}
     weights = _reason(scorer, pool, experts, novices, int(reason_bootstrap), n_jobs)
     settings = {"method": method, "horizon": int(horizon), "score": score, "alternatives": alternatives,
-                "threshold": threshold, "random_state": int(random_state)}
+                "threshold_rule": threshold, "random_state": int(random_state)}
     irl = results.pop("irl")
     return SkillStudy(tuple(experts), tuple(novices), settings, irl, results, weights)
 
