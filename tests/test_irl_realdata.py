@@ -13,8 +13,9 @@ from pingpong_irl.cli import main
 
 DATA = Path(os.environ.get("PINGPONG_IRL_DATA", Path(__file__).resolve().parents[2] / "shared" / "data"))
 SONY_PLAYERS = ("robot", "Elite A", "Elite B", "Elite C", "Elite D", "Elite E", "Pro 1", "Pro 2")
-SONY_MISSES = {("Elite C", "mms"): "won -1.63 against lost -1.30 (raw)",
-               ("Elite C", "mmg"): "won -2.39 against lost -0.67 (raw)"}
+SONY_MISSES = {("Elite C", "mms"): "won -1.69 against lost -0.94 (raw)",
+               ("Elite C", "mmg"): "won -2.35 against lost -0.31 (raw)",
+               ("Elite D", "mmg"): "won -0.40 against lost -0.15 (raw)"}
 """Player and method whose default fit still has won ≤ lost (measured, random_state 0; docs/rewards.md, what remains
 unmet): the margins rank these players' own shots above alternatives more likely to win."""
 

@@ -127,8 +127,8 @@ def simulated():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured on the current simulator (set-ups pay): the ballistic fit gives 0.893, "
-                   "with smash +0.69 per std although the truth has none (0.968 without the smash feature); "
+@pytest.mark.xfail(strict=True, reason="measured on the current simulator (set-ups pay): the ballistic fit gives 0.899, "
+                   "with smash +0.68 per std although the truth has none (0.968 without the smash feature); "
                    "docs/rewards.md, what remains unmet")
 def test_re_sampled_recovers_a_simulated_players_reward(simulated):
     # Measured (seeds 22, 23, 24, 25; about 1,850 attacker strokes, 1,370–1,470 of them not
@@ -138,8 +138,6 @@ def test_re_sampled_recovers_a_simulated_players_reward(simulated):
     # outcomes of the ballistic proposal's shots are regressed from shots like them; against
     # skilled opponents (simulator/paper.toml, styles.toml) the uniform proposal does better.
     # RE against the random feeder's windows 0.68 (seed 22), MMS 0.46, MMS soft 0.40, MMG 0.60.
-    # On the current simulator (set-ups pay), seed 22 here: ballistic and default 0.893 with the outcome model's
-    # 8-leaf trees (0.899 with 15-leaf trees; 0.909 with smaller top-speed trees too, which cost MMG elsewhere).
     truth = simulated.truth["players"]["attacker"]["weights"]
     strokes = simulated.strokes
     assert (strokes["hitter"] == "attacker").sum() <= 2000

@@ -48,11 +48,10 @@ are then drawn apart from their aim and speed, so trees that learned the elevati
 on them (with it, the Sony Ace robot fitted alone had won < lost by MMG and won < 0 by every method)."""
 MIN_CLASSIFIER_STROKES = 60
 """Fewest strokes (and 5 of each class) a classifier is trained on; fewer: a smoothed constant rate."""
-TREE_SETTINGS = {"learning_rate": 0.2, "max_iter": 200, "max_leaf_nodes": 8, "min_samples_leaf": 20,
-                 "early_stopping": True, "validation_fraction": 0.15, "n_iter_no_change": 5}
-"""Gradient-boosted trees of the outcome classifiers, stopped early on a held-out share of their strokes. Small
-trees at a high rate: their cost is mostly per tree, and on the skilled-opponent grid they recover about as well
-as 15-leaf trees at rate 0.1 stopped after 10 idle rounds, at about half the cost (``docs/rewards.md``, fit cost)."""
+TREE_SETTINGS = {"learning_rate": 0.1, "max_iter": 200, "max_leaf_nodes": 15, "min_samples_leaf": 20,
+                 "early_stopping": True, "validation_fraction": 0.15, "n_iter_no_change": 10}
+"""Gradient-boosted trees of the outcome classifiers, stopped early on a held-out share of their strokes. (8-leaf
+trees at rate 0.2 cost half as much but lost the DPM-IRL styles of ``tests/test_cluster_scenarios.py``.)"""
 _SIGMA_GRID = np.geomspace(0.003, 3.0, 240)
 
 
