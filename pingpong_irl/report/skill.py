@@ -18,7 +18,8 @@ from .shapes import skill_frame
 from .style import LABEL_COLOURS, UNCERTAIN, new_figure, styled
 
 MARKERS = {"expert": "o", "novice": "s"}
-SCORE_AXIS = "skill score: held-out reward per shot under the expert-vs-novice reward [reward units]"
+SCORE_AXIS = ("skill score: held-out value per shot under the expert-vs-novice reward, minus the threshold\n"
+              "[scale of each fit: its training novices 0, experts 1]")
 
 
 @styled
