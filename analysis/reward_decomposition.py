@@ -37,9 +37,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from docblocks import replace_block
 
 from pingpong_irl import RelativeEntropyIRL, reward_cosine
+from pingpong_irl.fileio import replace_block
 from pingpong_irl.irl import ShotSampler, outcomes, shots
 from pingpong_irl.sim import parse_scenario, simulate
 from pingpong_irl.sim.planning import MAX_TOPSPIN, Situation, assess, shots_to, speed_cap

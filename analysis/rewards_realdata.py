@@ -21,9 +21,8 @@ import tempfile
 import warnings
 from pathlib import Path
 
-from docblocks import replace_block
-
 from pingpong_irl.cli import main as cli
+from pingpong_irl.fileio import replace_block
 
 REPO = Path(__file__).resolve().parents[1]
 BEGIN, END = "<!-- begin realdata (analysis/rewards_realdata.py) -->", "<!-- end realdata -->"

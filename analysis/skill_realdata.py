@@ -22,10 +22,10 @@ import tempfile
 from pathlib import Path
 
 import pandas as pd
-from docblocks import replace_block
 from rewards_realdata import load, run
 
 from pingpong_irl.features import compute_features
+from pingpong_irl.fileio import replace_block
 from pingpong_irl.strokes import read_strokes, write_strokes
 
 REPO = Path(__file__).resolve().parents[1]

@@ -36,6 +36,7 @@ from joblib import Parallel, delayed
 
 from pingpong_irl import MaxMarginGameIRL, MaxMarginStateIRL, RelativeEntropyIRL, reward_cosine
 from pingpong_irl.errors import FitError
+from pingpong_irl.fileio import replace_block
 from pingpong_irl.irl.weights import centre_cells
 from pingpong_irl.sim import load_scenario, simulate
 from pingpong_irl.sim.scenario import Match
@@ -207,15 +208,8 @@ def write_markdown(path: Path, table: pd.DataFrame, rows: pd.DataFrame) -> None:
     failed = rows[rows["cosine"].isna()] if "error" in rows else rows.iloc[:0]
     tail = ["", f"Fits that stopped with an error: {len(failed)}."] + [
         f"- {r.player}, {r.method}, H = {r.horizon}, {r.size} strokes: {r.error}" for r in failed.itertuples()]
-    text = path.read_text() if path.exists() else ""
-    block = "\n".join([BEGIN, "", *head, *body, *tail, "", END])
-    if BEGIN in text:
-        before, rest = text.split(BEGIN, 1)
-        text = before + block + rest.split(END, 1)[1]
-    else:
-        text = text.rstrip() + "\n\n" + block + "\n"
-    path.write_text(text)
-    print(block)
+    replace_block(path, BEGIN, END, [*head, *body, *tail])
+    print("\n".join([BEGIN, "", *head, *body, *tail, "", END]))
 
 
 def main() -> None:

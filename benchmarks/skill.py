@@ -29,6 +29,7 @@ import numpy as np
 import pandas as pd
 from skill_population import population
 
+from pingpong_irl.fileio import replace_block
 from pingpong_irl.strokes import rally_codes
 from pingpong_irl.studies.skill import classify_skill
 
@@ -174,18 +175,6 @@ def markdown(summary: list[dict], rows: list[dict], settings: dict) -> list[str]
                      f"{', '.join(irl['misclassified']) or '—'} | "
                      f"{', '.join(r['statistics']['misclassified']) or '—'} |")
     return lines
-
-
-def replace_block(path: Path, begin: str, end: str, body: list[str]) -> None:
-    """Replace the text between ``begin`` and ``end`` in ``path`` (appended when absent)."""
-    text = path.read_text() if path.exists() else ""
-    block = "\n".join([begin, "", *body, "", end])
-    if begin in text:
-        head, rest = text.split(begin, 1)
-        text = head + block + rest.split(end, 1)[1]
-    else:
-        text = text.rstrip() + "\n\n" + block + "\n"
-    path.write_text(text)
 
 
 def main() -> None:

@@ -75,6 +75,23 @@ RESULT_FORMAT = 1
 """Version of the layout of the commands' JSON results; a reader refuses results of another format."""
 
 
+def replace_block(path: str | os.PathLike, begin: str, end: str, body: list[str]) -> None:
+    """Put ``body`` between the ``begin`` and ``end`` marker lines of a text file (appended when absent).
+
+    The generated tables of the documentation are kept this way: the scripts that measure them
+    rewrite their own block and leave the prose around it alone.
+    """
+    path = Path(path)
+    text = path.read_text() if path.exists() else ""
+    block = "\n".join([begin, "", *body, "", end])
+    if begin in text:
+        head, rest = text.split(begin, 1)
+        text = head + block + rest.split(end, 1)[1]
+    else:
+        text = text.rstrip() + "\n\n" + block + "\n"
+    path.write_text(text)
+
+
 def stamped(payload: dict[str, Any]) -> dict[str, Any]:
     """Give a command's JSON result with ``written_by``: the package, its version and :data:`RESULT_FORMAT`."""
     from ._version import __version__
