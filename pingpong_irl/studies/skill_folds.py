@@ -163,7 +163,7 @@ class IRLFolds:
         """
         if not self.anchor:
             return fitted
-        e, n = _group_means(fitted, train, experts, novices)
+        e, n = group_means(fitted, train, experts, novices)
         return AnchoredScorer(fitted, n, e - n if e != n else 1.0)
 
 
@@ -238,7 +238,6 @@ def _scored(fitted, strokes, player, threshold, rule, resamples, rng) -> FoldSco
 
 def _midpoint(fitted, train, experts, novices) -> float:
     """Give the midpoint of the training experts' and novices' mean per-player scores (in-sample)."""
-    return float(np.mean(_group_means(fitted, train, experts, novices)))
+    return float(np.mean(group_means(fitted, train, experts, novices)))
 
 
-_group_means = group_means

@@ -149,14 +149,20 @@ def group_means(fitted, train, experts, novices) -> tuple[float, float]:
     return float(by_player.reindex(list(experts)).mean()), float(by_player.reindex(list(novices)).mean())
 
 
-def midpoint_threshold(scores, labels) -> float:
-    """Give the midpoint of the labelled held-out ``scores``' group means (``labels`` True = expert)."""
+def _labelled(scores, labels) -> tuple[np.ndarray, np.ndarray]:
+    """Give ``scores`` and ``labels`` as arrays, checked: one finite score per label, both groups present."""
     scores = np.asarray(scores, dtype=float)
     labels = np.asarray(labels, dtype=bool)
     if scores.shape != labels.shape or not np.all(np.isfinite(scores)):
         raise FitError("scores: expected one finite score per label.")
     if labels.all() or not labels.any():
         raise FitError("labels: expected held-out scores of both experts and novices to choose a threshold.")
+    return scores, labels
+
+
+def midpoint_threshold(scores, labels) -> float:
+    """Give the midpoint of the labelled held-out ``scores``' group means (``labels`` True = expert)."""
+    scores, labels = _labelled(scores, labels)
     return float(0.5 * (scores[labels].mean() + scores[~labels].mean()))
 
 
@@ -167,18 +173,13 @@ def choose_threshold(scores, labels) -> float:
     either end; the one with the highest balanced accuracy wins, ties going to the
     candidate nearest the midpoint of the two groups' mean scores.
     """
-    scores = np.asarray(scores, dtype=float)
-    labels = np.asarray(labels, dtype=bool)
-    if scores.shape != labels.shape or not np.all(np.isfinite(scores)):
-        raise FitError("scores: expected one finite score per label.")
-    if labels.all() or not labels.any():
-        raise FitError("labels: expected held-out scores of both experts and novices to choose a threshold.")
+    scores, labels = _labelled(scores, labels)
     distinct = np.unique(scores)
     step = max(float(np.ptp(distinct)), 1.0) * 1e-6
     cuts = np.concatenate([[distinct[0] - step], (distinct[:-1] + distinct[1:]) / 2, [distinct[-1] + step]])
     above = scores[None, :] > cuts[:, None]
     balanced = 0.5 * (above[:, labels].mean(axis=1) + (~above[:, ~labels]).mean(axis=1))
-    middle = 0.5 * (scores[labels].mean() + scores[~labels].mean())
+    middle = midpoint_threshold(scores, labels)
     best = np.flatnonzero(np.isclose(balanced, balanced.max()))
     return float(cuts[best[np.argmin(np.abs(cuts[best] - middle))]])
 
