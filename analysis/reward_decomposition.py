@@ -41,6 +41,7 @@ import pandas as pd
 from pingpong_irl import RelativeEntropyIRL, reward_cosine
 from pingpong_irl.fileio import replace_block
 from pingpong_irl.irl import ShotSampler, outcomes, shots
+from pingpong_irl.irl import sampler as sampler_module
 from pingpong_irl.sim import parse_scenario, simulate
 from pingpong_irl.sim.planning import MAX_TOPSPIN, Situation, assess, shots_to, speed_cap
 from pingpong_irl.studies.simulation_cache import _key, cache_folder
@@ -100,14 +101,30 @@ class Planner:
 
 
 @contextlib.contextmanager
-def oracle_outcomes(planner: Planner, width: int):
-    """Use the planner's odds for every outcome query over ``width`` candidates per stroke (others unchanged)."""
+def oracle_outcomes(planner: Planner, part: str, k: int, m: int, which: str = "both"):
+    """Use the planner's odds for a ``part`` of every outcome query ("alternatives", "aims" or "all").
+
+    The alternatives (k per stroke) and the latent aims (m) are predicted in one pass of width k + m,
+    alternatives first; without latent aims the alternatives come in a pass of width k and the observed shot in
+    one of width 1. ``which`` swaps "both" odds, or only "won" or "lost".
+    """
     learned = outcomes.OutcomeModel.predict
 
     def predict(self, stroke_shots, rows, candidates):
-        if candidates.aim_x.shape[1] == width:
-            return planner.odds(stroke_shots, rows, candidates)
-        return learned(self, stroke_shots, rows, candidates)
+        won, lost = learned(self, stroke_shots, rows, candidates)
+        width = candidates.aim_x.shape[1]
+        columns = {"all": slice(0, width),
+                   "alternatives": slice(0, k) if width in (k, k + m) else slice(0, 0),
+                   "aims": slice(k, k + m) if width == k + m else slice(0, width) if width in (1, m) else
+                   slice(0, 0)}[part]
+        if columns.stop > columns.start:
+            their_won, their_lost = (np.asarray(a, dtype=float) for a in planner.odds(stroke_shots, rows, candidates))
+            won, lost = won.copy(), lost.copy()
+            if which in ("both", "won"):
+                won[:, columns] = their_won[:, columns]
+            if which in ("both", "lost"):
+                lost[:, columns] = their_lost[:, columns]
+        return won, lost
 
     outcomes.OutcomeModel.predict = predict
     try:
@@ -152,10 +169,16 @@ def as_intended(strokes: pd.DataFrame, profile) -> pd.DataFrame:
     return out
 
 
+def forget_fits() -> None:
+    """Forget the sampler's memoised proposals and outcome models (a swap may change how they are fitted)."""
+    sampler_module._FITTED.clear()
+
+
 def fit(strokes, truth, horizon, *, n_aims=16) -> dict[str, float]:
     """Give the cosine and the style cosine (won and lost left out) of the fit at ε "auto" and at ε = 0."""
     out = {}
     for label, epsilon in (("", "auto"), (" ε=0", 0.0)):
+        forget_fits()
         est = RelativeEntropyIRL(horizon=horizon, epsilon=epsilon, alternatives=ShotSampler(n_aims=n_aims),
                                  random_state=0).fit(strokes, "subject")
         std = est.feature_scale_["std"]
@@ -171,19 +194,18 @@ def decompose(strokes: pd.DataFrame, profiles: dict, true_horizon: int) -> pd.Da
     k, m = ShotSampler().n_alternatives, ShotSampler().n_aims
     intended = as_intended(strokes, profiles["subject"])
     out = {"default": fit(strokes, truth, 1)}
-    with oracle_outcomes(planner, k):
+    with oracle_outcomes(planner, "alternatives", k, m):
         out["alternatives' outcomes"] = fit(strokes, truth, 1)
     with oracle_proposal(planner):
         out["proposal"] = fit(strokes, truth, 1)
     out["execution noise"] = fit(intended, truth, 1, n_aims=0)
-    with oracle_outcomes(planner, m):
+    with oracle_outcomes(planner, "aims", k, m):
         out["observed shot's outcomes"] = fit(strokes, truth, 1)
     if true_horizon > 1:
         out["true horizon"] = fit(strokes, truth, true_horizon)
     # Everything at once: intended shots (one candidate each), the planner's odds and proposal, the true horizon.
-    with oracle_outcomes(planner, 1), oracle_proposal(planner):
-        with oracle_outcomes(planner, k):
-            out["all"] = fit(intended, truth, true_horizon, n_aims=0)
+    with oracle_outcomes(planner, "all", k, m), oracle_proposal(planner):
+        out["all"] = fit(intended, truth, true_horizon, n_aims=0)
     return pd.DataFrame(out).T
 
 
@@ -198,8 +220,6 @@ def table(results: pd.DataFrame) -> list[str]:
         lines.append(f"| {swap} | {row['cosine']:.3f} | {closed[0]} | {row['style']:.3f} | {row['cosine ε=0']:.3f} "
                      f"| {closed[1]} | {row['style ε=0']:.3f} |")
     return lines
-
-
 
 
 def main() -> None:
