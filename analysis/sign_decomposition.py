@@ -5,8 +5,8 @@ player whose signs failed) plays the skilled opponent; its first 1,000 strokes a
 H = 1 by RE, MMS and MMG with sampled alternatives (the grid's simulations and fits, so the
 default row is the grid's). Each swap changes one ingredient:
 
-* **winner trees with the launch elevation** (the default before: the elevation was a winner
-  input when launches are trusted);
+* **winner trees without the launch elevation** (by default the elevation is a winner input
+  when launches are trusted);
 * **planner's odds, every candidate**: the player's own P(won) and P(lost) of the alternatives
   and the latent aims (one model for all of them), instead of the cross-fitted outcome model;
 * **planner's won** / **planner's lost**: only one of the two odds;
@@ -58,10 +58,10 @@ def grid():
 
 
 @contextlib.contextmanager
-def elevation_in_winner_trees():
-    """Learn the winner trees on the launch elevation too (the former default for trusted launches)."""
+def winner_trees_without_elevation():
+    """Learn the winner trees without the launch elevation, also where launches are trusted."""
     before = outcomes.LAUNCH_INPUTS
-    outcomes.LAUNCH_INPUTS = (*before, "angle_elevation")
+    outcomes.LAUNCH_INPUTS = tuple(name for name in before if name != "angle_elevation")
     try:
         yield
     finally:
@@ -109,8 +109,8 @@ def swaps(strokes, truth: dict, profile, planner: Planner) -> dict:
     pid = profile.id
     intended = as_intended(strokes, profile)
     out = {"default": fits(strokes, truth, pid), "ε = 0": fits(strokes, truth, pid, methods=("re",), epsilon=0.0)}
-    with elevation_in_winner_trees():
-        out["winner trees with the launch elevation"] = fits(strokes, truth, pid)
+    with winner_trees_without_elevation():
+        out["winner trees without the launch elevation"] = fits(strokes, truth, pid)
     for label, part, which in (("planner's odds, every candidate", "all", "both"),
                                ("planner's won, every candidate", "all", "won"),
                                ("planner's lost, every candidate", "all", "lost"),

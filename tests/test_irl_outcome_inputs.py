@@ -1,4 +1,4 @@
-"""What the outcome model learns from: the winner model never learns the launch elevation, and a winner model with
+"""What the outcome model learns from: the winner model's inputs follow the launch trust, and a winner model with
 too few landed balls leaves ``won`` out of the fit (it would be a fixed share of 1 − ``lost``)."""
 
 import warnings
@@ -19,15 +19,15 @@ def toy():
     return boltzmann_toy(300, random_state=5, flight="ballistic")
 
 
-@pytest.mark.parametrize("elevation", ["ballistic", "uniform"])
-def test_the_winner_model_never_learns_the_launch_elevation(toy, elevation):
+@pytest.mark.parametrize("elevation, uses_elevation", [("ballistic", True), ("uniform", False)])
+def test_the_winner_model_learns_the_elevation_only_from_trusted_launches(toy, elevation, uses_elevation):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FitWarning)
         est = RelativeEntropyIRL(horizon=1, alternatives=ShotSampler(elevation=elevation, n_alternatives=8, n_aims=4),
                                  random_state=0).fit(toy.strokes, "expert")
     inputs = est.sampler_.outcomes_.won_features_
-    assert "angle_elevation" not in inputs, inputs
-    assert "ball_speed" in inputs and "angle_lateral" in inputs and "edge_side" in inputs
+    assert ("angle_elevation" in inputs) is uses_elevation, inputs
+    assert "ball_speed" in inputs and "edge_side" in inputs
 
 
 def test_won_is_left_out_with_a_note_when_too_few_landed_balls_teach_the_winner_model():

@@ -38,14 +38,14 @@ from ..table import HALF_LENGTH, HALF_WIDTH
 from .shots import AimedShots, StrokeShots
 
 PLACEMENT_INPUTS = ("edge_side", "edge_end", "opp_distance", "opp_motion", "elbow_distance")
-LAUNCH_INPUTS = ("ball_speed", "angle_lateral")
+LAUNCH_INPUTS = ("ball_speed", "angle_lateral", "angle_elevation")
 """Shot features the chance of a winner is learned on, besides the state: where the ball lands and how it was
-hit. (Left out, the winners' placement alone, the fit read the players' care near the lines as a dislike of
-winning: Sony Ace players fitted alone had won < 0 for six of eight.) Not the launch elevation, trusted or not:
-untrusted, the alternatives' elevations are drawn apart from their aim and speed, and trees that learned it on
-real flights extrapolate on them (the Sony Ace robot fitted alone had won < lost by MMG); trusted, the trees
-predicted a noisy player's winners no better than a constant rate and gave its ``won`` the wrong sign
-(``docs/rewards.md``, signs of won and lost)."""
+hit. (Left out when launches are untrusted, the winners' placement alone, the fit read the players' care near
+the lines as a dislike of winning: Sony Ace players fitted alone had won < 0 for six of eight.)"""
+UNTRUSTED_LAUNCH_INPUTS = ("ball_speed", "angle_lateral")
+"""The launch inputs when the flight model does not explain the recorded launches: the alternatives' elevations
+are then drawn apart from their aim and speed, so trees that learned the elevation on real flights extrapolate
+on them (with it, the Sony Ace robot fitted alone had won < lost by MMG and won < 0 by every method)."""
 MIN_CLASSIFIER_STROKES = 60
 """Fewest strokes (and 5 of each class) a classifier is trained on; fewer: a smoothed constant rate."""
 TREE_SETTINGS = {"learning_rate": 0.1, "max_iter": 200, "max_leaf_nodes": 15, "min_samples_leaf": 20,
@@ -72,7 +72,7 @@ class OutcomeModel:
         outcome = shots.outcome[rows]
         landed = rows[(outcome < OUTCOME_CODES["net"]) & np.isfinite(shots.landing[rows]).all(axis=1)]
         observed = shots.observed(landed)
-        self.won_features_ = PLACEMENT_INPUTS + LAUNCH_INPUTS
+        self.won_features_ = PLACEMENT_INPUTS + (LAUNCH_INPUTS if shots.trusted_launch else UNTRUSTED_LAUNCH_INPUTS)
         won_inputs = self._won_inputs(shots, landed, observed)
         won = shots.outcome[landed] == OUTCOME_CODES["winner"]
         rate_inputs = self._rate_inputs(shots, rows, shots.speed[rows][:, None])
