@@ -13,11 +13,10 @@ from pingpong_irl.cli import main
 
 DATA = Path(os.environ.get("PINGPONG_IRL_DATA", Path(__file__).resolve().parents[2] / "shared" / "data"))
 SONY_PLAYERS = ("robot", "Elite A", "Elite B", "Elite C", "Elite D", "Elite E", "Pro 1", "Pro 2")
-SONY_MISSES = {("Elite C", "mms"): "won -1.69 against lost -0.94 (raw)",
-               ("Elite C", "mmg"): "won -2.35 against lost -0.31 (raw)",
-               ("Elite D", "mmg"): "won -0.40 against lost -0.15 (raw)"}
+SONY_MISSES = {("Elite C", "mmg"): "won -0.66 against lost -0.42 (raw)"}
 """Player and method whose default fit still has won ≤ lost (measured, random_state 0; docs/rewards.md, what remains
-unmet): the margins rank these players' own shots above alternatives more likely to win."""
+unmet): Elite C's recorded shots are expected to win as often as its alternatives (0.154 against 0.154), so the
+sign of won is left to the margin's hardest pairs and moves with the seed."""
 
 
 def _data(*parts) -> Path:

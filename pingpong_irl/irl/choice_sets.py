@@ -13,7 +13,8 @@ likelihood of a stroke is
 with the options the alternatives and the aims together, each weighted by the uniform
 proposal's density over the mixture that drew it (importance weights; the aims keep the
 partition's estimate bounded). A failed ball whose landing is unknown enters as the
-chance of failing, Σ_alternatives e^{θ·F} P(lost) / Σ e^{θ·F}. With ``n_aims`` 0 the
+chance of failing at its recorded launch, Σ_alternatives e^{θ·F} P(lost) κ_launch / Σ e^{θ·F}
+(κ_launch: the aims' kernel of the speed and, without trusted launches, the elevation). With ``n_aims`` 0 the
 observed shot is one candidate scored at where it came down, the classic conditional
 model (a failed ball of unknown landing then is the alternatives' expectation weighted by their chances of
 failing). Every candidate's features are expected windows (:mod:`.continuation`).
@@ -115,11 +116,12 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
                   & (alternatives.aim_y[boxed] >= low[:, 1:]) & (alternatives.aim_y[boxed] <= high[:, 1:]))
         alt_kernel[boxed] = np.where(inside, log_area, -np.inf)
         mass[boxed] = 0.0
+    alt_launch = np.zeros((n, k))  # the kernel of the recorded launch alone, at each alternative
     if launches:
         spread = np.maximum(SPEED_ERROR * speed, 1e-3)
         aim_speed, log_s = _truncated_normal(rng, speed, spread, low, top, m)
         kernel = kernel + log_s
-        alt_kernel = alt_kernel + _normal_log_density(alternatives.speed, speed, spread, low, top)
+        alt_launch = alt_launch + _normal_log_density(alternatives.speed, speed, spread, low, top)
         elevation = None
         if elevation_bounds is not None:
             v = observed.velocity[:, 0]
@@ -129,8 +131,9 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
             kernel = kernel + log_e
             v_alt = alternatives.velocity
             alt_elevation = np.arctan2(v_alt[..., 2], np.hypot(v_alt[..., 0], v_alt[..., 1]))
-            alt_kernel = alt_kernel + _normal_log_density(alt_elevation, seen, np.full(n, ELEVATION_ERROR),
+            alt_launch = alt_launch + _normal_log_density(alt_elevation, seen, np.full(n, ELEVATION_ERROR),
                                                           elevation_bounds[:, 0], elevation_bounds[:, 1])
+        alt_kernel = alt_kernel + alt_launch
         aims = proposal.launch(shots, rows, aim_x, aim_y, aim_speed, elevation)
     else:
         aims = AimedShots(aim_x, aim_y, np.full((n, m), np.nan), np.full((n, m, 3), np.nan), np.ones((n, m), bool))
@@ -152,7 +155,9 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     options_weight = np.concatenate([aim_weight, alt_weight], axis=1)
 
     # Chosen: the aims (their mean, times the kernel's mass on the table and the proposal's density), or, for a
-    # failed ball with no known landing, the alternatives weighted by their chance of failing.
+    # failed ball with no known landing, the alternatives weighted by their chance of failing and, where its launch
+    # was recorded, by the kernel of its speed (and elevation) as for the aims: the landing is unknown, the launch
+    # is not (without it, a failed smash counted as a failed shot of any speed).
     chosen_weight = np.where(aim_valid, (mass + log_density - np.log(m))[:, None], -np.inf)
     lost = alt_lost
     width = max(m, k)
@@ -160,7 +165,10 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     chosen_w = np.full((n, width), -np.inf)
     chosen[known, :m], chosen_w[known, :m] = aim_features[known], chosen_weight[known]
     chosen[censored, :k] = alt_features[censored]
-    chosen_w[censored, :k] = np.where(alt_valid[censored], np.log(np.clip(lost[censored], 1e-12, 1.0)), -np.inf)
+    launch = alt_launch[censored]
+    launch = np.where(np.isfinite(launch).any(axis=1, keepdims=True), launch, 0.0)  # no recorded launch: none
+    chosen_w[censored, :k] = np.where(alt_valid[censored], np.log(np.clip(lost[censored], 1e-12, 1.0)) + launch,
+                                      -np.inf)
     keep = np.isfinite(chosen_w).any(axis=1) & np.isfinite(options_weight).any(axis=1)
     info = {"sets": int(keep.sum()), "latent_aims": m, "alternatives": k,
             "failed_with_unknown_landing": int(censored[keep].sum()),
