@@ -13,8 +13,9 @@ likelihood of a stroke is
 with the options the alternatives and the aims together, each weighted by the uniform
 proposal's density over the mixture that drew it (importance weights; the aims keep the
 partition's estimate bounded). A failed ball whose landing is unknown enters as the
-chance of failing at its recorded launch, Σ_alternatives e^{θ·F} P(lost) κ_launch / Σ e^{θ·F}
-(κ_launch: the aims' kernel of the speed and, without trusted launches, the elevation). With ``n_aims`` 0 the
+chance of failing at its recorded launch: its aims are drawn uniformly on the receiver's
+half with the latent speeds (and elevations) of its launch and weighted by their chance of
+failing (without a recorded launch, the alternatives weighted by theirs). With ``n_aims`` 0 the
 observed shot is one candidate scored at where it came down, the classic conditional
 model (a failed ball of unknown landing then is the alternatives' expectation weighted by their chances of
 failing). Every candidate's features are expected windows (:mod:`.continuation`).
@@ -104,6 +105,9 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     alt_kernel = (_normal_log_density(alternatives.aim_x, centre_x, sigma, 0.0, HALF_LENGTH)
                   + _normal_log_density(alternatives.aim_y, centre_y, sigma, -HALF_WIDTH, HALF_WIDTH))
     mass = _log_mass(centre_x, sigma, 0.0, HALF_LENGTH) + _log_mass(centre_y, sigma, -HALF_WIDTH, HALF_WIDTH)
+    if censored.any():  # the landing is unknown, the launch is not: aims anywhere on the half, at that launch
+        aim_x[censored] = rng.uniform(0.0, HALF_LENGTH, (int(censored.sum()), m))
+        aim_y[censored] = rng.uniform(-HALF_WIDTH, HALF_WIDTH, (int(censored.sum()), m))
     box = shots.landing_box[rows]
     boxed = np.isfinite(box).all(axis=1)
     if boxed.any():  # only the source's placement cell is recorded: the aim lies anywhere in it
@@ -116,12 +120,11 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
                   & (alternatives.aim_y[boxed] >= low[:, 1:]) & (alternatives.aim_y[boxed] <= high[:, 1:]))
         alt_kernel[boxed] = np.where(inside, log_area, -np.inf)
         mass[boxed] = 0.0
-    alt_launch = np.zeros((n, k))  # the kernel of the recorded launch alone, at each alternative
     if launches:
         spread = np.maximum(SPEED_ERROR * speed, 1e-3)
         aim_speed, log_s = _truncated_normal(rng, speed, spread, low, top, m)
         kernel = kernel + log_s
-        alt_launch = alt_launch + _normal_log_density(alternatives.speed, speed, spread, low, top)
+        alt_kernel = alt_kernel + _normal_log_density(alternatives.speed, speed, spread, low, top)
         elevation = None
         if elevation_bounds is not None:
             v = observed.velocity[:, 0]
@@ -131,15 +134,14 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
             kernel = kernel + log_e
             v_alt = alternatives.velocity
             alt_elevation = np.arctan2(v_alt[..., 2], np.hypot(v_alt[..., 0], v_alt[..., 1]))
-            alt_launch = alt_launch + _normal_log_density(alt_elevation, seen, np.full(n, ELEVATION_ERROR),
+            alt_kernel = alt_kernel + _normal_log_density(alt_elevation, seen, np.full(n, ELEVATION_ERROR),
                                                           elevation_bounds[:, 0], elevation_bounds[:, 1])
-        alt_kernel = alt_kernel + alt_launch
         aims = proposal.launch(shots, rows, aim_x, aim_y, aim_speed, elevation)
     else:
         aims = AimedShots(aim_x, aim_y, np.full((n, m), np.nan), np.full((n, m, 3), np.nan), np.ones((n, m), bool))
     # The alternatives and the aims scored together: one pass of each model over all the candidates.
     both = _joined(alternatives, aims)
-    alt_lost = (predicted := outcomes.predict(shots, rows, both))[1][:, :k]
+    alt_lost, aim_lost = np.split((predicted := outcomes.predict(shots, rows, both))[1], [k], axis=1)
     features = expected_windows(shots, rows, both, names, outcomes, continuation, predicted)
     alt_features, aim_features = features[:, :k], features[:, k:]
     alt_valid = alternatives.valid & np.isfinite(alt_features).all(axis=-1)
@@ -155,20 +157,22 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     options_weight = np.concatenate([aim_weight, alt_weight], axis=1)
 
     # Chosen: the aims (their mean, times the kernel's mass on the table and the proposal's density), or, for a
-    # failed ball with no known landing, the alternatives weighted by their chance of failing and, where its launch
-    # was recorded, by the kernel of its speed (and elevation) as for the aims: the landing is unknown, the launch
-    # is not (without it, a failed smash counted as a failed shot of any speed).
+    # failed ball with no known landing, its aims at its launch weighted by their chance of failing (where the
+    # launch is not recorded, the alternatives weighted by theirs). Scored at any launch, a failed smash counted as
+    # a failed shot of any speed, and the few alternatives near its launch left the expectation to one or two draws.
     chosen_weight = np.where(aim_valid, (mass + log_density - np.log(m))[:, None], -np.inf)
     lost = alt_lost
     width = max(m, k)
     chosen = np.zeros((n, width, len(names)))
     chosen_w = np.full((n, width), -np.inf)
     chosen[known, :m], chosen_w[known, :m] = aim_features[known], chosen_weight[known]
-    chosen[censored, :k] = alt_features[censored]
-    launch = alt_launch[censored]
-    launch = np.where(np.isfinite(launch).any(axis=1, keepdims=True), launch, 0.0)  # no recorded launch: none
-    chosen_w[censored, :k] = np.where(alt_valid[censored], np.log(np.clip(lost[censored], 1e-12, 1.0)) + launch,
-                                      -np.inf)
+    at_launch = censored & (aims.valid & np.isfinite(aim_features).all(axis=-1)).any(axis=1)
+    elsewhere = censored & ~at_launch
+    chosen[at_launch, :m] = aim_features[at_launch]
+    chosen_w[at_launch, :m] = np.where(aims.valid[at_launch] & np.isfinite(aim_features[at_launch]).all(axis=-1),
+                                       np.log(np.clip(aim_lost[at_launch], 1e-12, 1.0)), -np.inf)
+    chosen[elsewhere, :k] = alt_features[elsewhere]
+    chosen_w[elsewhere, :k] = np.where(alt_valid[elsewhere], np.log(np.clip(lost[elsewhere], 1e-12, 1.0)), -np.inf)
     keep = np.isfinite(chosen_w).any(axis=1) & np.isfinite(options_weight).any(axis=1)
     info = {"sets": int(keep.sum()), "latent_aims": m, "alternatives": k,
             "failed_with_unknown_landing": int(censored[keep].sum()),
