@@ -214,3 +214,34 @@ def test_the_outcome_features_get_no_tolerance_and_the_style_features_hoeffdings
     assert (eps_auto[outcome] == 0).all() and (eps_hoeffding[outcome] > 0).all()
     assert eps_auto[~outcome] == pytest.approx(eps_hoeffding[~outcome])
     assert math.isfinite(auto.diagnostics_["log_likelihood"])
+
+
+def test_a_failed_ball_whose_landing_is_unknown_is_scored_at_its_recorded_launch():
+    # Its aims lie anywhere on the receiver's half, but at the speed it was hit with, weighted by failing: scored at
+    # any speed, a failed fast ball counted as a failed shot of any speed.
+    from pingpong_irl.irl.choice_sets import SPEED_ERROR
+
+    toy = boltzmann_toy(300, random_state=9)
+    strokes = validate_strokes(toy.strokes).copy()
+    failed = (strokes["hitter"] == "expert").to_numpy() & (strokes["stroke_index"].to_numpy() == 1)
+    strokes.loc[failed, "outcome"] = "out"
+    strokes.loc[failed, ["bounce_x", "bounce_y", "t_bounce"]] = np.nan
+    names = ["ball_speed", "edge_end", "lost"]
+    values = compute_features(strokes).values[names].to_numpy(dtype=float)
+    rows = np.flatnonzero(~serves(strokes))
+    expert = rows[strokes["hitter"].to_numpy()[rows] == "expert"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FitWarning)
+        sampler = ShotSampler(n_alternatives=16, n_aims=8).fit(strokes, values, window_members(strokes, 1), rows,
+                                                               expert, 1, 0)
+    sets = sampler.choice_sets(strokes, expert, names, np.random.default_rng(2))
+    censored = failed[sets.rows]
+    assert censored.sum() >= 20 and not sampler.trusted_launch_
+    speed = np.linalg.norm(strokes[["vx", "vy", "vz"]].to_numpy(dtype=float), axis=1)[sets.rows][censored]
+    present = np.isfinite(sets.chosen_log_weight[censored])
+    chosen_speed = np.where(present, sets.chosen[censored][..., 0], np.nan)
+    assert (present.sum(axis=1) >= 4).all()
+    assert np.nanmax(np.abs(chosen_speed / speed[:, None] - 1.0)) < 5 * SPEED_ERROR
+    weight = np.where(present, sets.chosen_log_weight[censored], np.nan)
+    lost = np.where(present, sets.chosen[censored][..., 2], np.nan)
+    assert np.allclose(np.exp(weight)[present], lost[present], rtol=1e-9)  # weighted by their chance of failing
