@@ -105,9 +105,10 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     alt_kernel = (_normal_log_density(alternatives.aim_x, centre_x, sigma, 0.0, HALF_LENGTH)
                   + _normal_log_density(alternatives.aim_y, centre_y, sigma, -HALF_WIDTH, HALF_WIDTH))
     mass = _log_mass(centre_x, sigma, 0.0, HALF_LENGTH) + _log_mass(centre_y, sigma, -HALF_WIDTH, HALF_WIDTH)
-    if censored.any():  # the landing is unknown, the launch is not: aims anywhere on the half, at that launch
-        aim_x[censored] = rng.uniform(0.0, HALF_LENGTH, (int(censored.sum()), m))
-        aim_y[censored] = rng.uniform(-HALF_WIDTH, HALF_WIDTH, (int(censored.sum()), m))
+    launched = censored & np.isfinite(speed) if launches else np.zeros(n, dtype=bool)
+    if launched.any():  # the landing is unknown, the launch is not: aims anywhere on the half, at that launch
+        aim_x[launched] = rng.uniform(0.0, HALF_LENGTH, (int(launched.sum()), m))
+        aim_y[launched] = rng.uniform(-HALF_WIDTH, HALF_WIDTH, (int(launched.sum()), m))
     box = shots.landing_box[rows]
     boxed = np.isfinite(box).all(axis=1)
     if boxed.any():  # only the source's placement cell is recorded: the aim lies anywhere in it
@@ -166,7 +167,7 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     chosen = np.zeros((n, width, len(names)))
     chosen_w = np.full((n, width), -np.inf)
     chosen[known, :m], chosen_w[known, :m] = aim_features[known], chosen_weight[known]
-    at_launch = censored & (aims.valid & np.isfinite(aim_features).all(axis=-1)).any(axis=1)
+    at_launch = launched & (aims.valid & np.isfinite(aim_features).all(axis=-1)).any(axis=1)
     elsewhere = censored & ~at_launch
     chosen[at_launch, :m] = aim_features[at_launch]
     chosen_w[at_launch, :m] = np.where(aims.valid[at_launch] & np.isfinite(aim_features[at_launch]).all(axis=-1),
