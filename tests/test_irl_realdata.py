@@ -16,9 +16,9 @@ SONY_PLAYERS = ("robot", "Elite A", "Elite B", "Elite C", "Elite D", "Elite E", 
 SONY_MISSES = {("Elite B", "mmg"): "won -0.30 against lost -0.18 (raw); won > lost at random_state 1 to 4",
                ("Elite C", "mmg"): "won -1.56 against lost -0.07 (raw)"}
 """Player and method whose default fit still has won ≤ lost (measured, random_state 0; docs/rewards.md, what remains
-unmet): Elite C's recorded shots are expected to win as often as its alternatives (0.154 against 0.154), so the
-sign of won is left to the margin's hardest pairs; MMG's sums over 31 (Elite B) and 45 (Elite C) rallies move with
-the seed, and both players' won and lost intervals (50 rally resamples) cover 0."""
+unmet): Elite C's recorded shots are expected to win barely more often than its alternatives (0.169 against
+0.154), so the sign of won is left to the margin's hardest pairs; MMG's sums over 31 (Elite B) and 45 (Elite C)
+rallies move with the seed, and both players' won and lost intervals (50 rally resamples) cover 0."""
 
 
 def _data(*parts) -> Path:
