@@ -14,7 +14,7 @@ centred, outcomes aside) among the learned top 3; then medians per cell.
 
 Simulations are cached on disk (``--cache``, outside the repository); the sampled
 methods of one fit share the seed, so they draw the same choice sets. The default grid
-is reduced so that it runs in about an hour on a shared two-core machine; ``--full`` is
+is reduced so that it runs in minutes on an idle two-core machine; ``--full`` is
 the grid of the requirement (five seeds, 300/1,000/3,000 strokes, every player).
 
     python benchmarks/irl_recovery.py [--full] [--seeds 3] [--sizes 300 800] [--n-jobs 1] [--json rows.jsonl]
