@@ -413,8 +413,9 @@ the reward of the player's cluster (pooled over its members) under DP-GMM's and 
 {s["shrink_summary"]}
 ## Sony Ace: seven humans and the robot
 
-As it comes out, not tuned. RE weights on Sony are currently unreliable (outcome weights with the
-wrong signs, see the IRL docs), so the rewards below inherit that.
+As it comes out, not tuned. Fitted alone, every Sony player's RE reward has `won` above `lost`
+(`docs/rewards.md`), but with 73 to 166 shots per human most style weights' intervals cover 0, so the
+styles below rest on weak evidence.
 
 {s["sony"]}
 ## Speed
