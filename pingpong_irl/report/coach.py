@@ -26,6 +26,11 @@ def coach_summary(studies, statements: Mapping[str, str], page: Path) -> str:
     return "\n".join(lines)
 
 
+ONE_SHOT_VERDICT = "no planning seen"
+"""The verdict of an H = 1 pick: longer windows explain the shots no better, which does not rule out planning that
+the recorded rallies cannot show (a set-up's payoff is barely learnable from them, docs/planning.md)."""
+
+
 def _horizons(found: Mapping) -> list[str]:
     lines = ["Who plans how far ahead (held-out likelihood per horizon, features that stand for future value "
              "left out):"]
@@ -37,7 +42,8 @@ def _horizons(found: Mapping) -> list[str]:
             verdict = "cannot tell"
         else:
             right += best == truth
-            verdict = f"plans {best} shot{'s' if best > 1 else ''} ahead" + ("" if best == truth else " (WRONG)")
+            verdict = (ONE_SHOT_VERDICT if best == 1 else f"plans {best} shots ahead") + (
+                "" if best == truth else " (WRONG)")
         lines.append(f"  {player:<10} {verdict:<28} truth: {truth}")
     wrong = len(found) - right - unsure
     lines.append(f"  right for {right} of {len(found)} players, wrong for {wrong}, cannot tell for {unsure}.")

@@ -98,8 +98,11 @@ def horizons_section(result: Mapping) -> dict:
     bullets, tables = [], []
     for name, block in blocks.items():
         best = block["best_horizon"]
-        bullets.append(f"{name}: " + (f"the held-out likelihood picks H = {best}." if best is not None else
-                                      "the horizons are not distinguishable (no pick the data supports)."))
+        bullets.append(f"{name}: " + (
+            "the horizons are not distinguishable (no pick the data supports)." if best is None else
+            f"the held-out likelihood picks H = {best}." if best > 1 else
+            "the held-out likelihood picks H = 1: longer windows explain the shots no better. That is no sign of "
+            "planning, but it does not rule out planning that the recorded rallies cannot show."))
         frame = block["frame"]
         tables.append(Table(["H", "held-out log-likelihood [nats/shot]", "95 % interval", "reward difference",
                              "AUC"],

@@ -90,8 +90,10 @@ class HorizonStudy:
         lines = [f"Horizon study of {', '.join(self.experts)} ({self.method.upper()} for the reward measures)"]
         for name, comparison in self.feature_sets.items():
             title = "every feature" if name == "full" else "without proxies of future value"
-            verdict = (f"plans {comparison.best_horizon} shot(s) ahead" if comparison.best_horizon is not None
-                       else "cannot tell")
+            best = comparison.best_horizon
+            verdict = ("cannot tell" if best is None else f"plans {best} shots ahead" if best > 1 else
+                       "a one-shot reward explains the shots best (no planning seen; planning that the recorded "
+                       "rallies cannot show is not ruled out)")
             lines.append(f"  {title}: {verdict} — {comparison.reason}")
             for row in comparison.by_horizon:
                 low, high = row["heldout_loglik_ci"]
