@@ -26,12 +26,9 @@ def coach_summary(studies, statements: Mapping[str, str], page: Path) -> str:
     return "\n".join(lines)
 
 
-ONE_SHOT_VERDICT = "no planning seen"
-"""The verdict of an H = 1 pick: longer windows explain the shots no better, which does not rule out planning that
-the recorded rallies cannot show (a set-up's payoff is barely learnable from them, docs/planning.md)."""
-
-
 def _horizons(found: Mapping) -> list[str]:
+    from ..studies.horizons import ONE_SHOT_VERDICT
+
     lines = ["Who plans how far ahead (held-out likelihood per horizon, features that stand for future value "
              "left out):"]
     right = unsure = 0

@@ -95,14 +95,15 @@ def availability_section(reports: Mapping[str, Mapping], notes: Sequence[str]) -
 def horizons_section(result: Mapping) -> dict:
     """Give the horizon study: its curves, a table per feature set and the pick in words."""
     blocks = horizon_blocks(result)
+    from ..studies.horizons import ONE_SHOT_MEANING
+
     bullets, tables = [], []
     for name, block in blocks.items():
         best = block["best_horizon"]
         bullets.append(f"{name}: " + (
             "the horizons are not distinguishable (no pick the data supports)." if best is None else
             f"the held-out likelihood picks H = {best}." if best > 1 else
-            "the held-out likelihood picks H = 1: longer windows explain the shots no better. That is no sign of "
-            "planning, but it does not rule out planning that the recorded rallies cannot show."))
+            f"the held-out likelihood picks H = 1: {ONE_SHOT_MEANING}."))
         frame = block["frame"]
         tables.append(Table(["H", "held-out log-likelihood [nats/shot]", "95 % interval", "reward difference",
                              "AUC"],

@@ -92,8 +92,7 @@ class HorizonStudy:
             title = "every feature" if name == "full" else "without proxies of future value"
             best = comparison.best_horizon
             verdict = ("cannot tell" if best is None else f"plans {best} shots ahead" if best > 1 else
-                       "a one-shot reward explains the shots best (no planning seen; planning that the recorded "
-                       "rallies cannot show is not ruled out)")
+                       f"{ONE_SHOT_VERDICT} ({ONE_SHOT_MEANING})")
             lines.append(f"  {title}: {verdict} — {comparison.reason}")
             for row in comparison.by_horizon:
                 low, high = row["heldout_loglik_ci"]
@@ -102,6 +101,12 @@ class HorizonStudy:
                              f"{_fmt(row['reward_difference'])}, AUC {_fmt(row['auc'])}")
         return "\n".join(lines)
 
+
+ONE_SHOT_VERDICT = "no planning seen"
+"""The short verdict of an H = 1 pick (see :data:`ONE_SHOT_MEANING`)."""
+ONE_SHOT_MEANING = ("longer windows explain the shots no better; that is no sign of planning, but it does not rule "
+                    "out planning that the recorded rallies cannot show")
+"""What an H = 1 pick says: a set-up's payoff is barely learnable from recorded rallies (docs/planning.md)."""
 
 FEATURE_SETS = ("full", "horizon_test")
 """The comparisons the study can run: every feature, and the horizon-test set (the one its pick comes from)."""
