@@ -146,7 +146,8 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     features = expected_windows(shots, rows, both, names, outcomes, continuation, predicted)
     alt_features, aim_features = features[:, :k], features[:, k:]
     alt_valid = alternatives.valid & np.isfinite(alt_features).all(axis=-1)
-    aim_valid = aims.valid & np.isfinite(aim_features).all(axis=-1) & known[:, None]
+    aim_scored = aims.valid & np.isfinite(aim_features).all(axis=-1)
+    aim_valid = aim_scored & known[:, None]
 
     # Importance weights of the options over the mixture of the proposal (k draws) and the kernel (m draws).
     log_pi = log_density[:, None]
@@ -167,11 +168,11 @@ def build_choice_sets(shots: StrokeShots, rows: np.ndarray, names, proposal: Sho
     chosen = np.zeros((n, width, len(names)))
     chosen_w = np.full((n, width), -np.inf)
     chosen[known, :m], chosen_w[known, :m] = aim_features[known], chosen_weight[known]
-    at_launch = launched & (aims.valid & np.isfinite(aim_features).all(axis=-1)).any(axis=1)
+    at_launch = launched & aim_scored.any(axis=1)
     elsewhere = censored & ~at_launch
     chosen[at_launch, :m] = aim_features[at_launch]
-    chosen_w[at_launch, :m] = np.where(aims.valid[at_launch] & np.isfinite(aim_features[at_launch]).all(axis=-1),
-                                       np.log(np.clip(aim_lost[at_launch], 1e-12, 1.0)), -np.inf)
+    chosen_w[at_launch, :m] = np.where(aim_scored[at_launch], np.log(np.clip(aim_lost[at_launch], 1e-12, 1.0)),
+                                       -np.inf)
     chosen[elsewhere, :k] = alt_features[elsewhere]
     chosen_w[elsewhere, :k] = np.where(alt_valid[elsewhere], np.log(np.clip(lost[elsewhere], 1e-12, 1.0)), -np.inf)
     keep = np.isfinite(chosen_w).any(axis=1) & np.isfinite(options_weight).any(axis=1)
